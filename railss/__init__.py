@@ -6,7 +6,9 @@ parameterised by speed. Data flows one way::
     vehicle -> model -> stability / response -> plots -> report
 
 Vehicle parameters (:mod:`railss.vehicle`)
-    Vehicle, load_vehicle, preset_names, VehicleError, PARAMETER_GROUPS
+    Vehicle, VehicleError, PARAMETER_GROUPS
+Loading vehicles (:mod:`railss.vehicle_file`)
+    load_vehicle, preset_names, vehicle_from_dict
 The model (:mod:`railss.model`)
     linear_model, state_space, layout_coordinates, COORDINATES
 Stability (:mod:`railss.stability`)
@@ -40,21 +42,49 @@ Plots of parameter studies (:mod:`railss.variants_plot`)
 
 __version__ = "0.1.0"
 
-from .vehicle import *  # noqa: F401,F403
-from .model import *  # noqa: F401,F403
-from .stability import *  # noqa: F401,F403
-from .track import *  # noqa: F401,F403
-from .response import *  # noqa: F401,F403
-from .stability_plot import *  # noqa: F401,F403
-from .response_plot import *  # noqa: F401,F403
-from .contact import *  # noqa: F401,F403
-from .contact_plot import *  # noqa: F401,F403
-from .config import *  # noqa: F401,F403
-from .study import *  # noqa: F401,F403
-from .report_html import *  # noqa: F401,F403
-from .designs import *  # noqa: F401,F403
-from .variants import *  # noqa: F401,F403
-from .sobol import *  # noqa: F401,F403
-from .variants_plot import *  # noqa: F401,F403
-from .study_file import *  # noqa: F401,F403
+import importlib
 
+#: The public names, by the module that defines them. ``import railss`` loads none of these
+#: modules: each is imported when one of its names is first used (PEP 562), so that
+#: ``import railss.vehicle`` loads the vehicle layer alone and a command's ``--help`` does not
+#: wait for python-control and matplotlib.
+_API = {
+    "vehicle": ("Vehicle", "VehicleError", "parameter_names", "PARAMETER_GROUPS", "PARAMETER_UNITS", "LAYOUTS", "OPTIONAL_TABLES", "OPTIONAL_PARAMETERS", "CONTACT_DERIVED",),
+    "vehicle_file": ("load_vehicle", "preset_names", "vehicle_from_dict",),
+    "model": ("COORDINATES", "LinearModel", "layout_coordinates", "linear_model", "state_space",),
+    "stability": ("CriticalSpeed", "PoleLocus", "StabilityMap", "critical_speed", "critical_speed_sweep", "damping_ratio", "growth_rate", "hopf_crossings", "is_stable", "modes", "pole_locus", "poles", "sensitivity", "solve_parameter", "stability_map",),
+    "track": ("TrackProfile", "SinusoidalProfile", "SampledProfile", "RandomProfile", "TrackPSD", "periodic_profile", "random_profile", "read_profile", "track_psd", "psd_names", "wheelset_inputs", "DEFAULT_BAND", "MIN_POINTS",),
+    "response": ("frequency_response", "simulate", "default_dt", "rms_response", "ride_index", "sperling_weight", "sperling_index", "track_delays", "SAMPLES_PER_WAVELENGTH", "POLE_STEP", "UnstableWarning",),
+    "stability_plot": ("critical_speed_sweep_plot", "damping_plot", "pole_locus_plot", "pole_map_plot", "sensitivity_plot", "stability_map_plot",),
+    "response_plot": ("track_bode_plot", "bode_gain_phase", "time_response_plot", "seed_time_plot", "seed_critical_plot", "describe_output", "output_unit", "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS",),
+    "contact": ("Profile", "ContactGeometry", "wheel_profile", "rail_profile", "read_profile_csv", "profile_names", "contact_geometry", "equivalent_conicity", "hertz_ellipse", "kalker_coefficients", "creep_coefficients", "contact_parameters", "critical_speed_amplitude", "KALKER_TABLE",),
+    "contact_plot": ("contact_geometry_plot", "equivalent_conicity_plot", "critical_speed_amplitude_plot", "profile_plot",),
+    "config": ("defaults", "reset_defaults", "set_defaults",),
+    "study": ("StabilityStudy", "StabilityResults", "speed_grid", "conicity_grid", "TIME_OUTPUTS",),
+    "report_html": ("report", "write_report", "ReportError", "MARKER",),
+    "designs": ("DISTRIBUTIONS", "METHODS", "factorial_design", "sample_design",),
+    "variants": ("RESULT_COLUMNS", "parameter_study",),
+    "sobol": ("sobol_analysis", "sobol_indices",),
+    "variants_plot": ("critical_speed_histogram_plot", "critical_speed_scatter_plot", "sobol_indices_plot",),
+    "study_file": ("StudySpec", "load_study_spec", "study_report",),
+}
+_MODULE_OF = {name: module for module, names in _API.items() for name in names}
+#: Every module of the package, also reachable as ``railss.<module>``.
+_MODULES = tuple(_API) + ("cli",)
+
+__all__ = list(_MODULE_OF)
+
+
+def __getattr__(name):
+    if name in _MODULE_OF:
+        value = getattr(importlib.import_module(f"{__name__}.{_MODULE_OF[name]}"), name)
+    elif name in _MODULES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value  # imported once
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__) | set(_MODULES))

@@ -20,7 +20,8 @@ from . import __version__, _files, _validate
 from .config import defaults
 from .stability import critical_speed, critical_speed_sweep, modes, pole_locus
 from .study import conicity_grid, speed_grid
-from .vehicle import VehicleError, load_vehicle
+from .vehicle import VehicleError
+from .vehicle_file import load_vehicle
 
 __all__ = ["main"]
 

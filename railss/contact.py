@@ -32,7 +32,7 @@ from . import _files, _validate
 __all__ = ["Profile", "ContactGeometry", "wheel_profile", "rail_profile", "read_profile_csv",
            "profile_names", "contact_geometry", "equivalent_conicity", "hertz_ellipse",
            "kalker_coefficients", "creep_coefficients", "contact_parameters",
-           "critical_speed_amplitude", "contact_pair_settings", "KALKER_TABLE"]
+           "critical_speed_amplitude", "KALKER_TABLE"]
 
 #: Fewest points a profile read from a file may have.
 MIN_PROFILE_POINTS = 5
@@ -1112,7 +1112,7 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
         ``mode``, ``status``.
     """
     from .stability import critical_speed_sweep
-    from .vehicle import load_vehicle
+    from .vehicle_file import load_vehicle
     vehicle = load_vehicle(vehicle)
     values = conicity["conicity"].to_numpy(float)
     finite = np.isfinite(values)
@@ -1128,95 +1128,3 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
                                            "critical_speed": "m/s", "frequency": "Hz"})
     table.attrs.update({k: conicity.attrs[k] for k in ("wheel", "rail") if k in conicity.attrs})
     return table
-
-
-#: Keys a vehicle file's [contact] table may hold to name its wheel/rail pair.
-CONTACT_FILE_KEYS = ("wheel", "rail", "inclination", "gauge", "flange_back", "amplitude",
-                     "E", "nu")
-_PAIR_DEFAULTS = {"inclination": 1 / 40, "gauge": 1.435, "flange_back": 1.360,
-                  "amplitude": 3e-3, "E": 210e9, "nu": 0.3}
-
-
-def contact_pair_settings(contact):
-    """The wheel/rail pair a vehicle file's ``[contact]`` table names, defaults filled in.
-
-    Parameters
-    ----------
-    contact : mapping
-        The ``[contact]`` table (its other keys are ignored).
-
-    Returns
-    -------
-    dict
-        ``wheel``, ``rail`` as given, and ``inclination`` [-] or ``"1:N"``, ``gauge`` [m],
-        ``flange_back`` [m], ``amplitude`` [m], ``E`` [Pa], ``nu`` [-] (given, or the
-        defaults of :func:`contact_parameters`): the :attr:`railss.Vehicle.contact_pair`.
-    """
-    return {"wheel": contact.get("wheel"), "rail": contact.get("rail"),
-            **{key: contact.get(key, default) for key, default in _PAIR_DEFAULTS.items()}}
-
-
-def vehicle_contact_values(data, source="<dict>"):
-    """Derive a vehicle file's contact keys from the wheel/rail pair its [contact] names.
-
-    Called by :func:`railss.load_vehicle` when ``[contact]`` holds ``wheel`` and ``rail``
-    (docs/contact.md section 5). The profile keys are taken out; the derived keys
-    (``gamma`` into ``[wheelset]``, ``c_g``, ``chi_*`` and ``c_gpsi`` where the vehicle knows
-    it into ``[contact]``) are put in, each with a note saying it was derived and from what.
-
-    Parameters
-    ----------
-    data : dict
-        The vehicle file's nested dict (not modified).
-    source : str
-        Where it came from, for messages.
-
-    Returns
-    -------
-    dict
-        A new nested dict for :meth:`railss.Vehicle.from_dict`.
-    """
-    from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, VehicleError
-    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
-    contact = data.get("contact", {})
-    raw = {k: contact.pop(k) for k in CONTACT_FILE_KEYS if k in contact}
-    missing = [k for k in ("wheel", "rail") if k not in raw]
-    if missing:
-        raise VehicleError(f"{source}: [contact] names profiles but lacks {', '.join(missing)}")
-    wheelset = data.get("wheelset", {})
-    if "r0" not in wheelset or "Q" not in contact:
-        raise VehicleError(f"{source}: deriving the contact from profiles needs wheelset.r0 "
-                           f"and contact.Q")
-    known = {key for group in PARAMETER_GROUPS.values() for key in group}
-    derive = [k for k in CONTACT_DERIVED if k in known]
-    given = [k for k in derive if k in contact or k in wheelset]
-    if given:
-        raise VehicleError(f"{source}: {', '.join(given)} given and also derived from the "
-                           f"[contact] profiles; remove one or the other")
-    settings = contact_pair_settings(raw)
-    try:
-        keys = contact_parameters(settings["wheel"], settings["rail"], Q=contact["Q"],
-                                  amplitude=settings["amplitude"], gauge=settings["gauge"],
-                                  inclination=settings["inclination"],
-                                  flange_back=settings["flange_back"], r0=wheelset["r0"],
-                                  E=settings["E"], nu=settings["nu"])
-    except (ValueError, TypeError) as error:
-        raise VehicleError(f"{source}: [contact] profiles: {error}") from None
-    incl = parse_inclination(settings["inclination"])
-    origin = (f"derived (railss.contact) from {settings['wheel']} on {settings['rail']} at "
-              f"1:{1 / incl:g}, gauge {settings['gauge'] * 1e3:g} mm, flange-back "
-              f"{settings['flange_back'] * 1e3:g} mm, r0 {wheelset['r0']:g} m, Q "
-              f"{contact['Q']:g} N")
-    what = {"gamma": f"EN 15302 equivalent conicity at {settings['amplitude'] * 1e3:g} mm",
-            "c_g": "lateral gravitational stiffness from the contact-angle difference",
-            "c_gpsi": "gravitational yaw stiffness -2 Q e delta_0",
-            "chi_x": "Kalker C11 on the Hertz ellipse", "chi_y": "Kalker C22 on the Hertz "
-            "ellipse", "chi_s": "Kalker C23 on the Hertz ellipse",
-            "chi_z": "Kalker C33 on the Hertz ellipse"}
-    notes = dict(data.get("notes", {}))
-    for key in derive:
-        (wheelset if key == "gamma" else contact)[key] = keys[key]
-        notes.setdefault(key, f"{what[key]}; {origin}, E {settings['E']:g} Pa, "
-                              f"nu {settings['nu']:g}")
-    data["wheelset"], data["contact"], data["notes"] = wheelset, contact, notes
-    return data

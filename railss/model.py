@@ -21,7 +21,8 @@ import control
 import numpy as np
 
 from . import _validate
-from .vehicle import Vehicle, load_vehicle
+from .vehicle import Vehicle
+from .vehicle_file import load_vehicle
 
 __all__ = ["COORDINATES", "LinearModel", "layout_coordinates", "linear_model", "state_space"]
 

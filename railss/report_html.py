@@ -45,8 +45,8 @@ from . import _files, contact_plot, response_plot, stability_plot
 from .config import defaults
 from .contact import parse_inclination
 from .study import StabilityStudy
-from .vehicle import (CONTACT_DERIVED, PARAMETER_GROUPS, PARAMETER_UNITS, load_vehicle,
-                      preset_names)
+from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, PARAMETER_UNITS
+from .vehicle_file import load_vehicle, preset_names
 
 __all__ = ["report", "write_report", "ReportError", "MARKER"]
 

@@ -26,7 +26,7 @@ from . import _dense, _validate
 from .model import linear_model, state_space
 from .stability import growth_rate, poles
 from .track import DEFAULT_BAND, track_psd, wheelset_inputs
-from .vehicle import load_vehicle
+from .vehicle_file import load_vehicle
 
 __all__ = ["frequency_response", "simulate", "default_dt", "rms_response", "ride_index",
            "sperling_weight", "sperling_index", "track_delays", "SAMPLES_PER_WAVELENGTH",

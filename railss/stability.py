@@ -32,7 +32,8 @@ from scipy import optimize
 from . import _crossings, _dense, _validate
 from .config import defaults
 from .model import linear_model
-from .vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, VehicleError, load_vehicle, parameter_names
+from .vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, VehicleError, parameter_names
+from .vehicle_file import load_vehicle
 
 __all__ = ["CriticalSpeed", "PoleLocus", "StabilityMap", "critical_speed",
            "critical_speed_sweep", "damping_ratio", "growth_rate", "hopf_crossings", "is_stable",

@@ -15,7 +15,7 @@ from matplotlib.lines import Line2D
 
 from ._plotting import figure_and_axes
 from .stability import damping_ratio, modes, poles
-from .vehicle import load_vehicle
+from .vehicle_file import load_vehicle
 
 __all__ = ["critical_speed_sweep_plot", "damping_plot", "pole_locus_plot", "pole_map_plot",
            "sensitivity_plot", "stability_map_plot"]

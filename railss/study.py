@@ -31,7 +31,7 @@ from .response_plot import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
 from .stability import (critical_speed, critical_speed_sweep, growth_rate, modes, pole_locus,
                         sensitivity, stability_map)
 from .track import random_profile, track_psd
-from .vehicle import load_vehicle
+from .vehicle_file import load_vehicle
 
 __all__ = ["StabilityStudy", "StabilityResults", "speed_grid", "conicity_grid",
            "TIME_OUTPUTS"]

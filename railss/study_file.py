@@ -18,7 +18,7 @@ from .designs import METHODS, distributions_of, factorial_design, sample_design
 from .sobol import sobol_analysis
 from .stability import critical_speed
 from .variants import parameter_study
-from .vehicle import load_vehicle
+from .vehicle_file import load_vehicle
 
 __all__ = ["StudySpec", "load_study_spec", "study_report"]
 

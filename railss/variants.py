@@ -27,7 +27,8 @@ from .designs import factorial_design, parameter_columns
 from .response import ride_index
 from .stability import critical_speed
 from .track import track_psd
-from .vehicle import Vehicle, load_vehicle
+from .vehicle import Vehicle
+from .vehicle_file import load_vehicle, vehicle_from_dict
 
 __all__ = ["RESULT_COLUMNS", "parameter_study"]
 
@@ -94,7 +95,7 @@ def _run_chunk(vehicle, columns, start, values, options, ride_speeds, track):
     ``vehicle`` is the dict of :meth:`Vehicle.to_dict` (a Vehicle's notes do not pickle).
     One BLAS thread, wherever this runs: the same arithmetic on every executor.
     """
-    vehicle = Vehicle.from_dict(vehicle)
+    vehicle = vehicle_from_dict(vehicle)
     names = parameter_columns(columns)
     with _dense.single_threaded_blas():
         rows = [_evaluate(vehicle, {n: float(x) for c, x in zip(columns, row) for n in names[c]},

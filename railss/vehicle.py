@@ -11,16 +11,13 @@ the same.
 import dataclasses
 import difflib
 import math
-import tomllib
-from importlib import resources
-from pathlib import Path
 from types import MappingProxyType
 
 import tomli_w
 
 from . import _files, _validate
 
-__all__ = ["Vehicle", "VehicleError", "load_vehicle", "preset_names", "parameter_names",
+__all__ = ["Vehicle", "VehicleError", "parameter_names",
            "PARAMETER_GROUPS", "PARAMETER_UNITS", "LAYOUTS", "OPTIONAL_TABLES",
            "OPTIONAL_PARAMETERS", "CONTACT_DERIVED"]
 
@@ -111,7 +108,7 @@ _NON_NEGATIVE = tuple(k for k in _NUMERIC if k[:2] in ("k_", "c_") and k != "c_g
 #: May be +inf: the yaw damper's series stiffness (rigid mountings, a pure damper).
 _MAY_BE_INFINITE = ("k_yd",)
 _TEXT_KEYS = ("name", "layout", "notes")
-#: The keys derived from a vehicle file's wheel/rail pair (railss.contact, docs/contact.md
+#: The keys derived from a vehicle file's wheel/rail pair (railss.vehicle_file, docs/contact.md
 #: section 5), and the words that begin their notes.
 CONTACT_DERIVED = ("gamma", "c_g", "c_gpsi", "chi_x", "chi_y", "chi_s", "chi_z")
 _DERIVED_NOTE = "derived (railss.contact)"
@@ -335,17 +332,19 @@ class Vehicle:
                                   overwrite=False)
 
     @classmethod
-    def from_dict(cls, data, source="<dict>"):
-        """Build a Vehicle from the nested dict of a vehicle file, checking every key."""
+    def from_dict(cls, data, source="<dict>", contact_pair=None):
+        """Build a Vehicle from the nested dict of a vehicle file, checking every key.
+
+        The dict holds numbers only; a ``[contact]`` that names a wheel/rail pair is derived
+        first by :func:`railss.vehicle_from_dict` (which passes the pair as
+        ``contact_pair``, the :attr:`contact_pair` of the result).
+        """
         if not isinstance(data, dict):
             raise VehicleError(f"{source}: expected a table, got {type(data).__name__}")
-        # -- [contact] may name its wheel/rail pair: derive its keys (railss.contact, issue 9)
-        pair = {}
         if isinstance(data.get("contact"), dict) and "wheel" in data["contact"]:
-            from .contact import contact_pair_settings, vehicle_contact_values
-            pair = contact_pair_settings(data["contact"])
-            data = vehicle_contact_values(data, source)
-        # -- end of the contact hook
+            raise VehicleError(f"{source}: [contact] names a wheel/rail pair, whose keys are "
+                               f"derived from the profiles: read it with "
+                               f"railss.vehicle_from_dict or railss.load_vehicle")
         values, unknown = {}, []
         for key, item in data.items():
             if key in PARAMETER_GROUPS:
@@ -378,7 +377,7 @@ class Vehicle:
                 for group in optional)
             raise VehicleError(f"{source}: missing key(s): {', '.join(missing)}{hint}")
         try:
-            return cls(**values, contact_pair=pair)
+            return cls(**values, contact_pair=contact_pair or {})
         except VehicleError as error:
             raise VehicleError(f"{source}: {error}") from None
 
@@ -389,11 +388,6 @@ def _group_of(matches):
             return f" (in table [{group}])"
     return ""
 
-
-def preset_names():
-    """Names of the built-in vehicles (``railss/presets/*.toml``)."""
-    folder = resources.files("railss") / "presets"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 def parameter_names(parameter):
     """The numeric parameter name(s) as a tuple; an unknown name is a VehicleError with a
@@ -408,43 +402,3 @@ def parameter_names(parameter):
                                + _validate.suggest(str(name), tuple(PARAMETER_UNITS))
                                + f" (parameters: {', '.join(PARAMETER_UNITS)})")
     return names
-
-
-def load_vehicle(name_or_path):
-    """Load a built-in preset by name or a vehicle TOML file by path.
-
-    Parameters
-    ----------
-    name_or_path : str or path-like or Vehicle
-        A preset name (see :func:`preset_names`), a path to a ``.toml`` file, or a Vehicle
-        (returned as is).
-
-    Returns
-    -------
-    Vehicle
-
-    Raises
-    ------
-    VehicleError
-        Unknown preset (with the closest names), unreadable TOML, or invalid contents.
-    """
-    if isinstance(name_or_path, Vehicle):
-        return name_or_path
-    text = str(name_or_path)
-    path = Path(text)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise VehicleError(f"vehicle file {text!r} does not exist")
-        source, raw = str(path), path.read_bytes()
-    else:
-        names = preset_names()
-        if text not in names:
-            raise VehicleError(f"unknown vehicle preset {text!r}{_validate.suggest(text, names)}"
-                               f" (presets: {', '.join(names)}; or give a .toml file path)")
-        source = f"preset {text!r}"
-        raw = (resources.files("railss") / "presets" / f"{text}.toml").read_bytes()
-    try:
-        data = tomllib.loads(raw.decode("utf-8-sig"))  # editors may prepend a BOM
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise VehicleError(f"{source}: not valid TOML: {error}") from None
-    return Vehicle.from_dict(data, source=source)

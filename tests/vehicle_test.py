@@ -183,10 +183,9 @@ def test_preset_files_hold_every_parameter_once(preset):
     from importlib import resources
     raw = (resources.files("railss") / "presets" / f"{preset}.toml").read_text()
     data = tomllib.loads(raw)
+    keys = [k for g in PARAMETER_GROUPS if g in data for k in data[g] if k in PARAMETER_GROUPS[g]]
     if "wheel" in data["contact"]:  # a named wheel/rail pair stands for its derived keys
-        from railss.contact import vehicle_contact_values
-        data = vehicle_contact_values(data)
-    keys = [k for g in PARAMETER_GROUPS if g in data for k in data[g]]
+        keys += list(railss.vehicle.CONTACT_DERIVED)
     assert len(keys) == len(set(keys))
     # every parameter but the optional ones (not fitted when absent) is given
     assert set(keys) >= ({k for g in PARAMETER_GROUPS.values() for k in g}

@@ -1,0 +1,180 @@
+"""Loading vehicles: presets and TOML files, and the ``[contact]`` derivation from profiles.
+
+A vehicle file is TOML with the keys of :class:`railss.Vehicle` (railss.vehicle, which holds
+the parameters and their checks). Its ``[contact]`` table may instead name a wheel/rail pair
+(``wheel``, ``rail`` and the pair's settings): then the contact keys
+:data:`railss.vehicle.CONTACT_DERIVED` are derived from the profiles on load by
+:func:`railss.contact_parameters` (docs/contact.md section 5), and the pair is remembered in
+:attr:`railss.Vehicle.contact_pair`. This module sits above both railss.vehicle and
+railss.contact, so that neither of them knows the other (docs/architecture.md).
+"""
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+from . import _validate
+from .contact import contact_parameters, parse_inclination
+from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, Vehicle, VehicleError
+
+__all__ = ["load_vehicle", "preset_names", "vehicle_from_dict"]
+
+
+def preset_names():
+    """Names of the built-in vehicles (``railss/presets/*.toml``)."""
+    folder = resources.files("railss") / "presets"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+def load_vehicle(name_or_path):
+    """Load a built-in preset by name or a vehicle TOML file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like or Vehicle
+        A preset name (see :func:`preset_names`), a path to a ``.toml`` file, or a Vehicle
+        (returned as is).
+
+    Returns
+    -------
+    Vehicle
+
+    Raises
+    ------
+    VehicleError
+        Unknown preset (with the closest names), unreadable TOML, or invalid contents.
+    """
+    if isinstance(name_or_path, Vehicle):
+        return name_or_path
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise VehicleError(f"vehicle file {text!r} does not exist")
+        source, raw = str(path), path.read_bytes()
+    else:
+        names = preset_names()
+        if text not in names:
+            raise VehicleError(f"unknown vehicle preset {text!r}{_validate.suggest(text, names)}"
+                               f" (presets: {', '.join(names)}; or give a .toml file path)")
+        source = f"preset {text!r}"
+        raw = (resources.files("railss") / "presets" / f"{text}.toml").read_bytes()
+    try:
+        data = tomllib.loads(raw.decode("utf-8-sig"))  # editors may prepend a BOM
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise VehicleError(f"{source}: not valid TOML: {error}") from None
+    return vehicle_from_dict(data, source=source)
+
+
+def vehicle_from_dict(data, source="<dict>"):
+    """Build a Vehicle from the nested dict of a vehicle file, deriving a named contact pair.
+
+    Parameters
+    ----------
+    data : dict
+        The vehicle file's tables (as :func:`tomllib.loads` reads them; not modified). When
+        ``[contact]`` holds ``wheel`` and ``rail``, the contact keys are derived from that
+        pair (docs/contact.md section 5); otherwise this is :meth:`railss.Vehicle.from_dict`.
+    source : str
+        Where the dict came from, for messages.
+
+    Returns
+    -------
+    Vehicle
+    """
+    pair = None
+    if isinstance(data, dict) and isinstance(data.get("contact"), dict) \
+            and "wheel" in data["contact"]:
+        pair = _pair_settings(data["contact"])
+        data = _derive_contact(data, source)
+    return Vehicle.from_dict(data, source=source, contact_pair=pair)
+
+
+#: Keys a vehicle file's [contact] table may hold to name its wheel/rail pair.
+_PAIR_KEYS = ("wheel", "rail", "inclination", "gauge", "flange_back", "amplitude",
+                     "E", "nu")
+_PAIR_DEFAULTS = {"inclination": 1 / 40, "gauge": 1.435, "flange_back": 1.360,
+                  "amplitude": 3e-3, "E": 210e9, "nu": 0.3}
+
+
+def _pair_settings(contact):
+    """The wheel/rail pair a vehicle file's ``[contact]`` table names, defaults filled in.
+
+    Parameters
+    ----------
+    contact : mapping
+        The ``[contact]`` table (its other keys are ignored).
+
+    Returns
+    -------
+    dict
+        ``wheel``, ``rail`` as given, and ``inclination`` [-] or ``"1:N"``, ``gauge`` [m],
+        ``flange_back`` [m], ``amplitude`` [m], ``E`` [Pa], ``nu`` [-] (given, or the
+        defaults of :func:`contact_parameters`): the :attr:`railss.Vehicle.contact_pair`.
+    """
+    return {"wheel": contact.get("wheel"), "rail": contact.get("rail"),
+            **{key: contact.get(key, default) for key, default in _PAIR_DEFAULTS.items()}}
+
+
+def _derive_contact(data, source):
+    """Derive a vehicle file's contact keys from the wheel/rail pair its [contact] names.
+
+    Called by :func:`vehicle_from_dict` when ``[contact]`` holds ``wheel`` and ``rail``
+    (docs/contact.md section 5). The profile keys are taken out; the derived keys
+    (``gamma`` into ``[wheelset]``, ``c_g``, ``chi_*`` and ``c_gpsi`` where the vehicle knows
+    it into ``[contact]``) are put in, each with a note saying it was derived and from what.
+
+    Parameters
+    ----------
+    data : dict
+        The vehicle file's nested dict (not modified).
+    source : str
+        Where it came from, for messages.
+
+    Returns
+    -------
+    dict
+        A new nested dict for :meth:`railss.Vehicle.from_dict`, without the pair's keys.
+    """
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    contact = data.get("contact", {})
+    raw = {k: contact.pop(k) for k in _PAIR_KEYS if k in contact}
+    missing = [k for k in ("wheel", "rail") if k not in raw]
+    if missing:
+        raise VehicleError(f"{source}: [contact] names profiles but lacks {', '.join(missing)}")
+    wheelset = data.get("wheelset", {})
+    if "r0" not in wheelset or "Q" not in contact:
+        raise VehicleError(f"{source}: deriving the contact from profiles needs wheelset.r0 "
+                           f"and contact.Q")
+    known = {key for group in PARAMETER_GROUPS.values() for key in group}
+    derive = [k for k in CONTACT_DERIVED if k in known]
+    given = [k for k in derive if k in contact or k in wheelset]
+    if given:
+        raise VehicleError(f"{source}: {', '.join(given)} given and also derived from the "
+                           f"[contact] profiles; remove one or the other")
+    settings = _pair_settings(raw)
+    try:
+        keys = contact_parameters(settings["wheel"], settings["rail"], Q=contact["Q"],
+                                  amplitude=settings["amplitude"], gauge=settings["gauge"],
+                                  inclination=settings["inclination"],
+                                  flange_back=settings["flange_back"], r0=wheelset["r0"],
+                                  E=settings["E"], nu=settings["nu"])
+    except (ValueError, TypeError) as error:
+        raise VehicleError(f"{source}: [contact] profiles: {error}") from None
+    incl = parse_inclination(settings["inclination"])
+    origin = (f"derived (railss.contact) from {settings['wheel']} on {settings['rail']} at "
+              f"1:{1 / incl:g}, gauge {settings['gauge'] * 1e3:g} mm, flange-back "
+              f"{settings['flange_back'] * 1e3:g} mm, r0 {wheelset['r0']:g} m, Q "
+              f"{contact['Q']:g} N")
+    what = {"gamma": f"EN 15302 equivalent conicity at {settings['amplitude'] * 1e3:g} mm",
+            "c_g": "lateral gravitational stiffness from the contact-angle difference",
+            "c_gpsi": "gravitational yaw stiffness -2 Q e delta_0",
+            "chi_x": "Kalker C11 on the Hertz ellipse", "chi_y": "Kalker C22 on the Hertz "
+            "ellipse", "chi_s": "Kalker C23 on the Hertz ellipse",
+            "chi_z": "Kalker C33 on the Hertz ellipse"}
+    notes = dict(data.get("notes", {}))
+    for key in derive:
+        (wheelset if key == "gamma" else contact)[key] = keys[key]
+        notes.setdefault(key, f"{what[key]}; {origin}, E {settings['E']:g} Pa, "
+                              f"nu {settings['nu']:g}")
+    data["wheelset"], data["contact"], data["notes"] = wheelset, contact, notes
+    return data
