@@ -108,7 +108,7 @@ def _cmd_sweep(args):
     from .stability_plot import critical_speed_sweep_plot
     vehicle = load_vehicle(args.vehicle)
     table = critical_speed_sweep(vehicle, tuple(args.parameter.split("=")), args.values,
-                                 progress=not args.quiet, v_min=args.v_min, v_max=args.v_max)
+                                 progress=None if not args.quiet else False, v_min=args.v_min, v_max=args.v_max)
     if args.out:
         _files.write_csv(table, args.out, index=False)
     else:
@@ -282,7 +282,7 @@ def _cmd_study(args):
         client = Client(args.scheduler, timeout="30s")
     try:
         page = study_report(spec, args.out, executor=client, workers=args.workers,
-                            resume=args.resume, progress=not args.quiet,
+                            resume=args.resume, progress=None if not args.quiet else False,
                             command=shlex.join(["railss"] + args.argv))
     except KeyboardInterrupt:
         print(f"railss study: interrupted; the finished chunks are kept in {args.out}: run "

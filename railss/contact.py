@@ -1100,8 +1100,9 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
         The vehicle (its other parameters unchanged).
     conicity : pandas.DataFrame
         From :func:`equivalent_conicity` (rows with NaN conicity are kept, with NaN speeds).
-    progress : bool
-        A progress line on stderr (only on a terminal).
+    progress : bool or None
+        A progress bar on stderr: True always, False (default) never, None only on a
+        terminal.
     **kwargs
         Passed to :func:`railss.critical_speed` (``v_min``, ``v_max``, ``tol``).
 

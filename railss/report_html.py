@@ -27,7 +27,6 @@ import importlib.metadata
 import io
 import json
 import math
-import os
 import platform
 import re
 import shlex
@@ -42,6 +41,7 @@ import pandas as pd
 from matplotlib import pyplot as plt
 
 from . import _files, contact_plot, response_plot, stability_plot
+from ._progress import progress_bar
 from .config import defaults
 from .contact import parse_inclination
 from .study import StabilityStudy
@@ -718,16 +718,14 @@ def _page(results, sections, generated, versions):
 
 def _fill(results, tmp, command, started, progress):
     """Write every file of the report of ``results`` into the directory ``tmp``."""
-    from tqdm.auto import tqdm
-
     generated = time.strftime("%Y-%m-%d %H:%M:%S %Z")
     versions = _versions()
     manifest = {"figures": [], "tables": [], "data": [], "sections": []}
     sections = []
     builders = [builder for _, builder in SECTIONS] + [
         lambda r: _provenance(r, command, generated, versions)]
-    bar = tqdm(builders, desc="railss report", unit="section", file=sys.stderr, leave=False,
-               disable=None if progress is None else not progress)
+    bar = progress_bar(builders, desc="railss report", unit="section", leave=False,
+                       progress=progress)
     for builder in bar:
         section = builder(results)
         if section is None:

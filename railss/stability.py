@@ -22,7 +22,6 @@ crossing. docs/stability.md has the reasoning and the mode-labelling rule.
 import dataclasses
 import functools
 import math
-import sys
 import warnings
 
 import numpy as np
@@ -30,9 +29,10 @@ import pandas as pd
 from scipy import optimize
 
 from . import _crossings, _dense, _validate
+from ._progress import progress_bar
 from .config import defaults
 from .model import linear_model
-from .vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, VehicleError, parameter_names
+from .vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, parameter_names
 from .vehicle_file import load_vehicle
 
 __all__ = ["CriticalSpeed", "PoleLocus", "StabilityMap", "critical_speed",
@@ -1037,14 +1037,6 @@ def _describe(names):
     return "=".join(names), PARAMETER_UNITS[names[0]], _DESCRIPTIONS[names[0]]
 
 
-def _progress(items, what, enabled):
-    """The items, with a tqdm bar ``what: i/n`` on stderr when enabled and stderr is a TTY."""
-    from tqdm import tqdm
-
-    return tqdm(items, desc=what, file=sys.stderr, dynamic_ncols=True,
-                disable=not (enabled and sys.stderr.isatty()))
-
-
 def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
     """The critical speed for each value of one numeric parameter (the seed paper's section 5).
 
@@ -1060,8 +1052,9 @@ def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
         all set to the same value (e.g. ``("k_px", "k_py")``).
     values : array_like of float
         The parameter values, in the parameter's unit (:data:`railss.vehicle.PARAMETER_UNITS`).
-    progress : bool
-        Print a progress line on stderr (only when stderr is a terminal).
+    progress : bool or None
+        A progress bar on stderr: True always, False (default) never, None only on a
+        terminal.
     **kwargs
         Passed to :func:`critical_speed` (``v_min``, ``v_max`` [m/s], ``tol`` [m/s], ``n_grid``,
         ``method``: ``"grid"`` for speed over many values).
@@ -1084,7 +1077,8 @@ def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
     names = parameter_names(parameter)
     values = np.atleast_1d(np.asarray(values, dtype=float))
     rows, result = [], None
-    for value in _progress(values, f"critical speed over {'='.join(names)}", progress):
+    for value in progress_bar(values, desc=f"critical speed over {'='.join(names)}",
+                              progress=progress):
         result = critical_speed(_with(vehicle, names, value), **kwargs)
         missing = result.status != "critical"
         rows.append({"value": float(value),
@@ -1323,8 +1317,9 @@ def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=Fals
         Relative step ``h`` [-], ``0 < h < 1``.
     tol : float
         Tolerance of each critical speed [m/s]; small, since differences of them are taken.
-    progress : bool
-        Print a progress line on stderr (only when stderr is a terminal).
+    progress : bool or None
+        A progress bar on stderr: True always, False (default) never, None only on a
+        terminal.
     **kwargs
         Passed to :func:`critical_speed` (``v_min``, ``v_max`` [m/s], ``n_grid``).
 
@@ -1365,7 +1360,7 @@ def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=Fals
         return result.speed if result.status == "critical" else math.nan
 
     rows = []
-    for name in _progress(names, "sensitivity", progress):
+    for name in progress_bar(names, desc="sensitivity", progress=progress):
         minus, plus = speed_at(name, 1 - rel_step), speed_at(name, 1 + rel_step)
         rows.append({"parameter": name, "value": values[name], "unit": PARAMETER_UNITS[name],
                      "description": _DESCRIPTIONS[name], "critical_speed_minus": minus,

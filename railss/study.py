@@ -15,7 +15,6 @@ pvlib's ``ModelChain`` fills its results. Nothing here draws or writes: the repo
 import dataclasses
 import math
 import os
-import sys
 import time
 import warnings
 
@@ -23,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from . import _validate
+from ._progress import progress_bar
 from .config import defaults
 from .contact import PARAMETER_Y, contact_geometry, critical_speed_amplitude, equivalent_conicity
 from .model import layout_coordinates
@@ -369,16 +369,14 @@ class StabilityStudy:
         -------
         StabilityResults
         """
-        from tqdm.auto import tqdm
-
         started = time.perf_counter()
         vehicle, lo, hi = self.vehicle, self.v_min, self.v_max
         steps = ["critical speed", "pole locus", "conicity sweep", "stability map",
                  "sensitivity", "modes", "frequency responses", "time responses", "ride index"]
         if vehicle.contact_pair:
             steps.append("contact")
-        bar = tqdm(total=len(steps), desc="railss study", unit="step", file=sys.stderr,
-                   disable=None if progress is None else not progress, leave=False)
+        bar = progress_bar(total=len(steps), desc="railss study", unit="step", leave=False,
+                           progress=progress)
         begun = []
 
         def next_step():  # the previous step is done; show the next one's name

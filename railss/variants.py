@@ -14,7 +14,6 @@ import json
 import math
 import multiprocessing
 import signal
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -22,12 +21,12 @@ import numpy as np
 import pandas as pd
 
 from . import _dense, _files
+from ._progress import progress_bar
 from .config import defaults
 from .designs import factorial_design, parameter_columns
 from .response import ride_index
 from .stability import critical_speed
 from .track import track_psd
-from .vehicle import Vehicle
 from .vehicle_file import load_vehicle, vehicle_from_dict
 
 __all__ = ["RESULT_COLUMNS", "parameter_study"]
@@ -269,14 +268,6 @@ def _stop(pool):
             process.terminate()
 
 
-def _progress_bar(total, initial, enabled):
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=initial, unit="variant", desc="parameter study",
-                file=sys.stderr, disable=not (enabled and sys.stderr.isatty()),
-                dynamic_ncols=True)
-
-
 def _check_samples(samples):
     if isinstance(samples, pd.DataFrame):
         frame = samples.copy()
@@ -341,8 +332,9 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         grid size (defaults ``railss.defaults["critical_speed.v_min"]``, ``[".v_max"]``,
         ``[".tol"]`` and ``["parameter_study.n_grid"]``, 24 speeds: a step of 6.5 m/s over
         1-150 m/s, finer than the single call's, since no one looks at each variant).
-    progress : bool
-        A progress bar on stderr (variants done, rate, time left), only when it is a terminal.
+    progress : bool or None
+        A progress bar on stderr (variants done, rate, time left): True always, False
+        (default) never, None only when stderr is a terminal.
 
     Returns
     -------
@@ -425,7 +417,8 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
             store.save(index, frame)
         results[index] = frame
 
-    with _progress_bar(n, resumed, progress) as bar:
+    with progress_bar(total=n, initial=resumed, unit="variant", desc="parameter study",
+                      progress=progress) as bar:
         if tasks:
             _execute(tasks, executor, workers, done, bar.update)
     frame = pd.concat([results[i] for i in sorted(results)])

@@ -376,11 +376,13 @@ def test_critical_speed_falls_with_conicity_and_agrees_with_single_calls(seed):
 
 def test_sweep_statuses_and_names(seed, capsys):
     sweep = railss.critical_speed_sweep(seed, ("k_px", "k_py"), [0.0, 1.189e6, 3e6],
-                                        v_max=65.0, progress=True)
+                                        v_max=65.0, progress=None)
     assert sweep.status.tolist() == ["unstable", "critical", "stable"]
     assert np.isnan(sweep.critical_speed[[0, 2]]).all() and pd.isna(sweep["mode"][2])
     assert sweep.attrs["parameter"] == "k_px=k_py" and sweep.attrs["v_max"] == 65.0
-    assert capsys.readouterr().err == "", "progress must be silent when stderr is no TTY"
+    assert capsys.readouterr().err == "", "progress=None must be silent when stderr is no TTY"
+    railss.critical_speed_sweep(seed, "gamma", [0.05], progress=True)
+    assert "1/1" in capsys.readouterr().err, "progress=True shows a bar wherever stderr goes"
     with pytest.raises(railss.VehicleError, match="did you mean 'gamma'"):
         railss.critical_speed_sweep(seed, "gama", [0.1])
 
@@ -399,7 +401,7 @@ def test_progress_line_on_a_terminal(seed, monkeypatch):
             pass
 
     monkeypatch.setattr(sys, "stderr", Terminal())
-    railss.critical_speed_sweep(seed, "gamma", [0.05, 0.1], progress=True)
+    railss.critical_speed_sweep(seed, "gamma", [0.05, 0.1], progress=None)
     assert "2/2" in Terminal.text and Terminal.text.endswith("\n")
 
 
