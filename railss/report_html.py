@@ -43,6 +43,7 @@ from matplotlib import pyplot as plt
 from . import _files, contact_plot, response_plot, stability_plot
 from ._progress import progress_bar
 from .config import defaults
+from .response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
 from .contact import parse_inclination
 from .study import StabilityStudy
 from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, PARAMETER_UNITS
@@ -316,8 +317,8 @@ def _bode(results):
     listed = [f"{v:g}" for v in speeds]
     missing, parts = [], []
     responses = [results.frequency_responses[v] for v in speeds]
-    for body, names in (("wheelset", response_plot.WHEELSET_OUTPUTS),
-                        ("carbody", response_plot.CARBODY_OUTPUTS)):
+    for body, names in (("wheelset", WHEELSET_OUTPUTS),
+                        ("carbody", CARBODY_OUTPUTS)):
         outputs = study.outputs(names)
         if not outputs:
             missing.append(body)

@@ -30,7 +30,13 @@ from .vehicle_file import load_vehicle
 
 __all__ = ["frequency_response", "simulate", "default_dt", "rms_response", "ride_index",
            "sperling_weight", "sperling_index", "track_delays", "SAMPLES_PER_WAVELENGTH",
-           "POLE_STEP", "UnstableWarning"]
+           "POLE_STEP", "UnstableWarning", "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
+
+#: The wheelset's responses of the report and the default Bode plot: lateral, yaw, lateral
+#: acceleration of wheelset 1.
+WHEELSET_OUTPUTS = ("y_w1", "psi_w1", "y_w1_ddot")
+#: The carbody's: lateral, yaw, lateral acceleration at its centre.
+CARBODY_OUTPUTS = ("y_c", "psi_c", "y_c_ddot")
 
 #: Default time step: this many samples per period of the shortest track wavelength.
 SAMPLES_PER_WAVELENGTH = 40

@@ -12,17 +12,12 @@ import matplotlib
 import numpy as np
 from matplotlib import pyplot as plt
 
-from .response import frequency_response, simulate
+from .response import WHEELSET_OUTPUTS, frequency_response, simulate
 from .stability import critical_speed
 from .track import periodic_profile
 
 __all__ = ["track_bode_plot", "bode_gain_phase", "time_response_plot", "seed_time_plot", "seed_critical_plot",
-           "describe_output", "output_unit", "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
-
-#: Outputs of the wheelset Bode plot: lateral, yaw, lateral acceleration of wheelset 1.
-WHEELSET_OUTPUTS = ("y_w1", "psi_w1", "y_w1_ddot")
-#: Outputs of the carbody Bode plot: lateral, yaw, lateral acceleration at its centre.
-CARBODY_OUTPUTS = ("y_c", "psi_c", "y_c_ddot")
+           "describe_output", "output_unit"]
 
 _COORDINATE = {"y": "lateral", "psi": "yaw", "phi": "roll"}
 _DERIVATIVE = {"": "", "dot": " rate", "ddot": " acceleration"}

@@ -24,7 +24,7 @@ import pytest
 import railss
 import railss.cli
 from railss import report_html
-from railss.response_plot import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
+from railss.response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
 from railss.stability import CriticalSpeed, PoleLocus, StabilityMap
 from railss.study import TIME_OUTPUTS, StabilityResults, StabilityStudy
 from report_helpers import DRAW, PNG, SVG, quick_save

@@ -34,7 +34,7 @@ def test_track_bode_plot_draws_the_frequency_response_in_hz():
 
 def test_track_bode_plot_draws_into_given_axes():
     fig, ax = plt.subplots(2, 3)
-    out = response_plot.track_bode_plot("seed", 40.0, outputs=response_plot.CARBODY_OUTPUTS,
+    out = response_plot.track_bode_plot("seed", 40.0, outputs=railss.response.CARBODY_OUTPUTS,
                                         omega=np.logspace(0, 2, 20), ax=ax)
     assert out is fig and ax[0, 2].get_title().startswith("carbody lateral acceleration"), (
         ax[0, 2].get_title())
@@ -45,7 +45,7 @@ def test_track_bode_plot_draws_precomputed_responses_as_it_computes_them():
     same lines (gain and unwrapped phase) as the vehicle and speeds."""
     omega = 2 * np.pi * np.geomspace(0.5, 20.0, 80)
     responses = [response.frequency_response("seed", v, omega, outputs=list(
-        response_plot.WHEELSET_OUTPUTS)) for v in (30.0, 50.0)]
+        railss.response.WHEELSET_OUTPUTS)) for v in (30.0, 50.0)]
     given = response_plot.track_bode_plot(responses, [30.0, 50.0])
     computed = response_plot.track_bode_plot("seed", [30.0, 50.0], omega=omega)
     for ours, theirs in zip(given.axes[:6], computed.axes[:6]):

@@ -1,0 +1,182 @@
+"""The house rules of docs/architecture.md, checked on the source: imports point down only.
+
+Every import of a railss module, at module level or inside a function, is read from the
+syntax tree (ast) of every file under railss/, so a new upward import fails here, whoever
+writes it. The one exception is python-control's: a result's ``.plot()`` method may import
+its plot module.
+"""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "railss"
+
+#: The layers of docs/architecture.md, lowest first. A module may import only modules of a
+#: lower layer; modules of one layer do not know each other. Inside a package (model/,
+#: stability/, contact/) the modules may import each other, without a cycle.
+LAYERS = (
+    ("utilities", ("_validate", "_files", "_dense", "_progress", "_plotting", "config", "_crossings")),
+    ("parameters and contact", ("vehicle", "contact")),
+    ("loading", ("vehicle_file",)),
+    ("model", ("model",)),
+    ("excitation", ("track",)),
+    ("stability", ("stability",)),
+    ("response", ("response",)),
+    ("designs", ("designs",)),
+    ("parameter studies", ("variants",)),
+    ("sensitivity", ("sobol",)),
+    ("the study", ("study",)),
+    ("plots", ("stability_plot", "response_plot", "contact_plot", "variants_plot")),
+    ("rendering", ("report_html", "study_file")),
+    ("command line", ("cli",)),
+)
+RANK = {unit: rank for rank, (_, units) in enumerate(LAYERS) for unit in units}
+
+
+def _module_name(path):
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _resolve(module, node):
+    """The absolute names a ``from ... import``/``import`` node brings in (railss ones only)."""
+    if isinstance(node, ast.Import):
+        return [alias.name for alias in node.names if alias.name.split(".")[0] == "railss"]
+    is_package = (PACKAGE.parent / Path(*module.split("."))).is_dir()
+    base = module.split(".") if is_package else module.split(".")[:-1]
+    if node.level:
+        base = base[: len(base) - node.level + 1]
+        target = ".".join(base + ([node.module] if node.module else []))
+    else:
+        target = node.module or ""
+    if target.split(".")[0] != "railss":
+        return []
+    if node.module is None or target == "railss":  # from . import x: a module, or a name
+        return [f"{target}.{alias.name}" if _is_module(f"{target}.{alias.name}") else target
+                for alias in node.names]
+    return [target]
+
+
+def _is_module(name):
+    path = PACKAGE.parent / Path(*name.split("."))
+    return path.is_dir() or path.with_suffix(".py").is_file()
+
+
+class _Imports(ast.NodeVisitor):
+    """Every railss import of a file, with whether it sits inside a method named ``plot``."""
+
+    def __init__(self, module):
+        self.module, self.found, self.stack = module, [], []
+
+    def visit_FunctionDef(self, node):
+        self.stack.append(node.name)
+        self.generic_visit(node)
+        self.stack.pop()
+
+    visit_AsyncFunctionDef = visit_FunctionDef
+
+    def visit_Import(self, node):
+        self._add(node)
+
+    def visit_ImportFrom(self, node):
+        self._add(node)
+
+    def _add(self, node):
+        for target in _resolve(self.module, node):
+            self.found.append((target, node.lineno, "plot" in self.stack))
+
+
+def _imports():
+    """``{module: [(imported module, line, inside plot())]}`` over every file of railss/."""
+    table = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = _module_name(path)
+        visitor = _Imports(module)
+        visitor.visit(ast.parse(path.read_text(encoding="utf-8"), str(path)))
+        table[module] = visitor.found
+    return table
+
+
+def _unit(module):
+    """The layer unit of a module: ``railss.stability.crossings`` -> ``stability``."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else None
+
+
+def test_every_module_belongs_to_a_layer():
+    units = {_unit(m) for m in _imports()} - {None}
+    assert units <= set(RANK), f"modules in no layer of docs/architecture.md: {units - set(RANK)}"
+
+
+def test_imports_point_down_only():
+    upward = []
+    for module, found in _imports().items():
+        unit = _unit(module)
+        for target, line, in_plot in found:
+            other = _unit(target)
+            if unit is None or other is None or other == unit:
+                continue  # railss/__init__ (lazy), or inside one package (next test)
+            if RANK[other] < RANK[unit]:
+                continue
+            if in_plot and other.endswith("_plot"):
+                continue  # a result's .plot() draws itself with its plot module
+            upward.append(f"{module}:{line} imports {target} "
+                          f"({LAYERS[RANK[unit]][0]} -> {LAYERS[RANK[other]][0]})")
+    assert not upward, "upward imports:\n" + "\n".join(upward)
+
+
+def test_no_import_cycle_inside_a_package():
+    graph = {}
+    for module, found in _imports().items():
+        unit = _unit(module)
+        graph[module] = {t for t, _, in_plot in found
+                         if _unit(t) == unit and t != module and not in_plot}
+    state = {}
+
+    def visit(node, path):
+        state[node] = "open"
+        for nxt in graph.get(node, ()):
+            if state.get(nxt) == "open":
+                pytest.fail("import cycle: " + " -> ".join(path + [nxt]))
+            if nxt not in state:
+                visit(nxt, path + [nxt])
+        state[node] = "done"
+
+    for node in graph:
+        if node not in state:
+            visit(node, [node])
+
+
+def test_no_private_name_of_another_module():
+    """``from .x import _helper``: a module's private helpers are its own (the utilities'
+    modules themselves, ``from . import _files``, are documented internal modules)."""
+    offenders = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = _module_name(path)
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module is not None:
+                for alias in node.names:
+                    if alias.name.startswith("_") and _resolve(module, node):
+                        offenders.append(f"{module}:{node.lineno} {alias.name}")
+    assert not offenders, offenders
+
+
+def test_the_vehicle_layer_loads_alone():
+    code = ("import sys, railss.vehicle; "
+            "print(' '.join(sorted(m for m in sys.modules if m.startswith('railss'))))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.split()
+    assert set(loaded) == {"railss", "railss._files", "railss._validate", "railss.vehicle"}
+
+
+def test_the_contact_layer_knows_no_vehicle():
+    code = ("import sys, railss.contact; "
+            "print(' '.join(sorted(m for m in sys.modules if m.startswith('railss'))))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.split()
+    assert not {m for m in loaded if m.split(".")[1:2] and m.split(".")[1] in
+                ("vehicle", "vehicle_file", "model", "stability")}, loaded
