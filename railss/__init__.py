@@ -51,7 +51,7 @@ import importlib
 _API = {
     "vehicle": ("Vehicle", "VehicleError", "parameter_names", "PARAMETER_GROUPS", "PARAMETER_UNITS", "LAYOUTS", "OPTIONAL_TABLES", "OPTIONAL_PARAMETERS", "CONTACT_DERIVED",),
     "vehicle_file": ("load_vehicle", "preset_names", "vehicle_from_dict",),
-    "model": ("COORDINATES", "LinearModel", "layout_coordinates", "linear_model", "state_space",),
+    "model": ("COORDINATES", "LinearModel", "layout_coordinates", "linear_model", "state_space", "Bodies", "body_model", "LinearWheelRail", "linear_wheel_rail",),
     "stability": ("CriticalSpeed", "PoleLocus", "StabilityMap", "critical_speed", "critical_speed_sweep", "damping_ratio", "growth_rate", "hopf_crossings", "is_stable", "modes", "pole_locus", "poles", "sensitivity", "solve_parameter", "stability_map",),
     "track": ("TrackProfile", "SinusoidalProfile", "SampledProfile", "RandomProfile", "TrackPSD", "periodic_profile", "random_profile", "read_profile", "track_psd", "psd_names", "wheelset_inputs", "DEFAULT_BAND", "MIN_POINTS",),
     "response": ("frequency_response", "simulate", "default_dt", "rms_response", "ride_index", "sperling_weight", "sperling_index", "track_delays", "SAMPLES_PER_WAVELENGTH", "POLE_STEP", "UnstableWarning",),
