@@ -534,3 +534,141 @@ def test_hopf_crossings_reproduce_the_wheelset_closed_form(seed, params):
 def test_hopf_crossings_of_a_wheelset_stable_at_every_speed(seed):
     params = (1500, 700, 2e7, 1e5, 8e6, 7e6, 0.75, 0.45, 0.05)
     assert railss.hopf_crossings(spring_wheelset(seed, *params), 1.0, 1000.0).empty
+
+
+# -- the seam: bodies and suspension apart from the wheel-rail force law (railss.model) -------
+LAYOUTS = ("vehicle", "bogie", "wheelset")
+
+
+def body_variants():
+    """Every preset, and the seed with Maxwell or pure yaw dampers and an anti-roll bar."""
+    vehicles = [railss.load_vehicle(name) for name in railss.preset_names()]
+    seed = railss.load_vehicle("seed")
+    vehicles += [seed.replace(c_yd=2.5e5, d_yd=1.3, k_yd=6e6, k_arb=1e6),
+                 seed.replace(c_yd=2.5e5, d_yd=1.3, c_gpsi=-2e3)]
+    return [(v.replace(layout=layout), f"{v.name}-{k}-{layout}")
+            for k, v in enumerate(vehicles) for layout in LAYOUTS]
+
+
+BODY_VARIANTS = body_variants()
+
+
+@pytest.mark.parametrize("vehicle", [v for v, _ in BODY_VARIANTS],
+                         ids=[i for _, i in BODY_VARIANTS])
+def test_linear_model_holds_the_bodies_arrays_themselves(vehicle):
+    from railss.model import body_model, linear_wheel_rail
+    bodies, model = body_model(vehicle), railss.linear_model(vehicle)
+    for name in ("coordinates", "inputs", "internal"):
+        assert getattr(model, name) == getattr(bodies, name)
+    for name in ("positions", "M", "C_s", "K_s", "K_qu", "K_uu", "C_u"):
+        assert getattr(model, name) is getattr(bodies, name), name
+        assert not getattr(bodies, name).flags.writeable
+    law = linear_wheel_rail(vehicle, bodies)
+    for name in ("C_r", "K_r", "B_eta"):
+        assert np.array_equal(getattr(model, name), getattr(law, name))
+        assert not getattr(law, name).flags.writeable
+    assert bodies.coordinates == railss.layout_coordinates(vehicle.layout)
+    assert body_model(vehicle) is bodies  # cached
+
+
+@pytest.mark.parametrize("vehicle", [v for v, _ in BODY_VARIANTS],
+                         ids=[i for _, i in BODY_VARIANTS])
+def test_bodies_are_symmetric_and_positive(vehicle):
+    """M positive definite; C_s, K_s and the energy over [q, u] positive semi-definite."""
+    bodies = railss.body_model(vehicle)
+    assert np.array_equal(bodies.M, np.diag(np.diag(bodies.M))) and np.all(np.diag(bodies.M) > 0)
+    energy = np.block([[bodies.K_s, bodies.K_qu], [bodies.K_qu.T, bodies.K_uu]])
+    for matrix in (bodies.C_s, bodies.K_s, energy):
+        assert np.array_equal(matrix, matrix.T)  # sums of r r^T: symmetric to the bit
+        eigenvalues = np.linalg.eigvalsh(matrix)
+        assert eigenvalues.min() >= -1e-9 * max(eigenvalues.max(), 0)
+    assert np.all(np.diag(bodies.K_uu) > 0) and np.all(np.diag(bodies.C_u) > 0)
+
+
+@pytest.mark.parametrize("vehicle", [v for v, _ in BODY_VARIANTS],
+                         ids=[i for _, i in BODY_VARIANTS])
+def test_a_zero_force_law_on_the_same_bodies_keeps_the_suspension_part(vehicle):
+    """Assembled with a force law of zero matrices, the bodies give exactly the suspension
+    rows and columns of the linear model's state matrices; the difference is the contact."""
+    from railss.model import LinearModel, LinearWheelRail, body_model
+    bodies, model = body_model(vehicle), railss.linear_model(vehicle)
+    n, k = len(bodies.coordinates), len(bodies.inputs)
+    zero = LinearWheelRail(C_r=np.zeros((n, n)), K_r=np.zeros((n, n)), B_eta=np.zeros((n, k)))
+    a0, a1, b = LinearModel.from_bodies(bodies, zero).state_matrices
+    r0, r1, rb = model.state_matrices
+    m_inv = 1.0 / np.diag(bodies.M)
+    assert np.array_equal(a0[:n], r0[:n]) and np.array_equal(a0[2 * n:], r0[2 * n:])
+    assert np.array_equal(a0[n:2 * n, n:], r0[n:2 * n, n:])  # C_s and K_qu
+    assert np.array_equal(a0[n:2 * n, :n], -m_inv[:, None] * bodies.K_s)
+    assert not a1.any() and not b.any()
+    scale = np.abs(r0[n:2 * n, :n]).max()
+    assert np.allclose(r0[n:2 * n, :n] - a0[n:2 * n, :n], -m_inv[:, None] * model.K_r,
+                       rtol=0, atol=1e-13 * scale)
+    assert np.array_equal(r1[n:2 * n, n:2 * n], -m_inv[:, None] * model.C_r)
+    assert np.array_equal(rb[n:2 * n], m_inv[:, None] * model.B_eta)
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_the_force_law_acts_on_the_wheelset_coordinates_only(seed, layout):
+    from railss.model import body_model, linear_wheel_rail
+    vehicle = seed.replace(layout=layout, c_gpsi=-3e3, c_g=1e6)
+    bodies = body_model(vehicle)
+    pairs = bodies.wheelset_coordinates
+    assert [(bodies.coordinates[y], bodies.coordinates[psi]) for y, psi in pairs] == [
+        (f"y_w{i}", f"psi_w{i}") for i in bodies.wheelsets]
+    assert bodies.inputs == tuple(f"eta{i}" for i in bodies.wheelsets)
+    law = linear_wheel_rail(vehicle, bodies)
+    others = [k for k in range(len(bodies.coordinates)) if k not in np.ravel(pairs)]
+    for matrix in (law.C_r, law.K_r):
+        assert not matrix[others].any() and not matrix[:, others].any()
+        for y, psi in pairs:  # each wheelset on its own: no coupling between wheelsets
+            block = np.zeros_like(matrix)
+            block[np.ix_([y, psi], [y, psi])] = matrix[np.ix_([y, psi], [y, psi])]
+            matrix = matrix - block
+        assert not matrix.any()
+    assert not law.B_eta[others].any()
+    for i, (y, psi) in enumerate(pairs):  # the track under wheelset i acts on it alone
+        assert np.flatnonzero(law.B_eta[:, i]).tolist() == [y, psi]
+
+
+def test_the_force_law_closes_the_bodies_equations(seed):
+    """M q'' = Q_r - C_s q' - K_s q with Q_r the force law's force is the state space's rate
+    rows, for random states and track."""
+    from railss.model import body_model, linear_wheel_rail
+    bodies = body_model(seed)
+    law = linear_wheel_rail(seed, bodies)
+    sys = railss.state_space(seed, 35.0)
+    n = len(bodies.coordinates)
+    rng = np.random.default_rng(5)
+    q, q_dot, eta = rng.normal(size=(3, n)), rng.normal(size=(3, n)), rng.normal(size=(3, 4))
+    force = law.force(q, q_dot, 35.0, eta)
+    assert force.shape == (3, n)
+    acceleration = (force - q_dot @ bodies.C_s.T - q @ bodies.K_s.T) / np.diag(bodies.M)
+    expected = (np.hstack([q, q_dot]) @ sys.A.T + eta @ sys.B.T)[:, n:]
+    assert np.allclose(acceleration, expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+    with pytest.raises(ValueError, match="speed"):
+        law.force(q[0], q_dot[0], 0.0, eta[0])
+
+
+def test_the_seam_refuses_mismatched_parts(seed):
+    from railss.model import LinearModel, LinearWheelRail, body_model, linear_wheel_rail
+    bogie = body_model(seed.replace(layout="bogie"))
+    with pytest.raises(ValueError, match="'bogie' layout"):
+        linear_wheel_rail(seed, bogie)
+    law = linear_wheel_rail(seed, body_model(seed))
+    with pytest.raises(ValueError, match="C_r has shape"):
+        LinearModel.from_bodies(bogie, law)
+    with pytest.raises(ValueError, match="B_eta has shape"):
+        LinearModel.from_bodies(bogie, LinearWheelRail(np.zeros((7, 7)), np.zeros((7, 7)),
+                                                       np.zeros((7, 4))))
+
+
+def test_linear_model_cache_clear_builds_anew(seed):
+    from railss.model import body_model
+    vehicle = seed.replace(k_px=1.1e6)
+    first, bodies = railss.linear_model(vehicle), body_model(vehicle)
+    assert railss.linear_model(vehicle) is first
+    railss.linear_model.cache_clear()
+    again = railss.linear_model(vehicle)
+    assert again is not first and body_model(vehicle) is not bodies
+    assert np.array_equal(again.state_matrices[0], first.state_matrices[0])
