@@ -6,6 +6,13 @@ where each value came from (docs/model.md "Presets" for the built-in presets). T
 :data:`OPTIONAL_TABLES` and the keys ``c_gpsi``, ``k_yd`` may be left out: absent means "not
 fitted" (:data:`OPTIONAL_PARAMETERS`), so a file written before those elements existed reads
 the same.
+
+Every numeric parameter is one row of :data:`PARAMETERS` (name, table, unit, valid range,
+meaning, default). Everything else derives from that table: the fields of :class:`Vehicle`
+and their validation, the TOML tables, :data:`PARAMETER_GROUPS`, :data:`PARAMETER_UNITS`,
+:data:`OPTIONAL_TABLES`, :data:`OPTIONAL_PARAMETERS` and :func:`parameter_names`. **Adding a
+parameter is adding one row** (and using it in the model; a required one also goes into every
+preset file, which tests/vehicle_test.py checks).
 """
 
 import dataclasses
@@ -17,96 +24,202 @@ import tomli_w
 
 from . import _files, _validate
 
-__all__ = ["Vehicle", "VehicleError", "parameter_names",
+__all__ = ["Vehicle", "VehicleError", "Parameter", "PARAMETERS", "parameter_names",
            "PARAMETER_GROUPS", "PARAMETER_UNITS", "LAYOUTS", "OPTIONAL_TABLES",
            "OPTIONAL_PARAMETERS", "CONTACT_DERIVED"]
 
-#: The numeric parameters, grouped as in a vehicle file, each with its unit and meaning.
-PARAMETER_GROUPS = {
-    "carbody": {
-        "m_c": ("kg", "carbody mass"),
-        "I_cx": ("kg m^2", "carbody roll inertia"),
-        "I_cz": ("kg m^2", "carbody yaw inertia"),
-    },
-    "bogie": {
-        "m_b": ("kg", "bogie frame mass"),
-        "I_bx": ("kg m^2", "bogie roll inertia"),
-        "I_bz": ("kg m^2", "bogie yaw inertia"),
-    },
-    "wheelset": {
-        "m_w": ("kg", "wheelset mass"),
-        "I_wz": ("kg m^2", "wheelset yaw inertia"),
-        "r0": ("m", "rolling radius"),
-        "e": ("m", "half the distance between the contact points"),
-        "gamma": ("-", "effective conicity"),
-    },
-    "secondary": {
-        "k_sx": ("N/m", "secondary longitudinal stiffness, per element"),
-        "k_sy": ("N/m", "secondary lateral stiffness, per element"),
-        "k_sz": ("N/m", "secondary vertical stiffness, per element"),
-        "c_sx": ("N s/m", "secondary longitudinal damping, per element"),
-        "c_sy": ("N s/m", "secondary lateral damping, per element"),
-        "c_sz": ("N s/m", "secondary vertical damping, per element"),
-        "d_s": ("m", "lateral half-spacing of the secondary elements"),
-    },
-    "primary": {
-        "k_px": ("N/m", "primary longitudinal stiffness, per element"),
-        "k_py": ("N/m", "primary lateral stiffness, per element"),
-        "k_pz": ("N/m", "primary vertical stiffness, per element"),
-        "c_px": ("N s/m", "primary longitudinal damping, per element"),
-        "c_py": ("N s/m", "primary lateral damping, per element"),
-        "c_pz": ("N s/m", "primary vertical damping, per element"),
-        "d_p": ("m", "lateral half-spacing of the primary elements"),
-    },
-    "geometry": {
-        "l": ("m", "half the distance between bogie centres"),
-        "a": ("m", "half wheelbase"),
-        "h_cs": ("m", "carbody centre of mass above the secondary suspension"),
-        "h_sb": ("m", "secondary suspension above the bogie centre of mass"),
-        "h_bp": ("m", "bogie centre of mass above the primary suspension"),
-    },
-    "contact": {
-        "Q": ("N", "wheel load"),
-        "chi_x": ("-", "longitudinal creep coefficient, f11 = chi_x Q"),
-        "chi_y": ("-", "lateral creep coefficient, f22 = chi_y Q"),
-        "chi_s": ("-", "lateral/spin creep coefficient, f23 = chi_s Q r0"),
-        "chi_z": ("-", "spin creep coefficient, f33 = chi_z Q r0^2"),
-        "c_g": ("N/m", "lateral gravitational stiffness before spin reduction"),
-        "c_gpsi": ("N m/rad", "gravitational yaw stiffness, per wheelset"),
-    },
+
+@dataclasses.dataclass(frozen=True)
+class Parameter:
+    """One numeric vehicle parameter: a row of :data:`PARAMETERS`.
+
+    Parameters
+    ----------
+    name : str
+        The attribute of :class:`Vehicle`, and the key in its vehicle file table.
+    group : str
+        The table of the vehicle file that holds it (:data:`PARAMETER_GROUPS`).
+    unit : str
+        Its SI unit, ``"-"`` for a ratio.
+    valid : str
+        The valid range as an interval: ``"(0, inf)"`` positive, ``"[0, inf)"`` not negative,
+        ``"(-inf, inf)"`` any finite value, ``"(0, inf]"`` positive or +inf. Only a closed
+        ``inf]`` admits an infinite value; nan is never valid.
+    description : str
+        What it is (the report's parameter table, the sensitivity tables).
+    default : float, optional
+        The value when the key is left out of the vehicle file, meaning "not fitted"
+        (docs/model.md, "Yaw dampers, anti-roll bars, gravitational yaw stiffness"). None
+        (the default): required.
+    whole_table : bool
+        The default holds only when the whole table is left out; a table that is given needs
+        the key (a yaw damper needs its spacing and damping).
+    hint : str
+        Advice added to the message of a value out of range.
+    """
+
+    name: str
+    group: str
+    unit: str
+    valid: str
+    description: str
+    default: "float | None" = None
+    whole_table: bool = False
+    hint: str = ""
+
+    def __post_init__(self):
+        # The bounds, parsed once from the interval notation of the table.
+        low, high = (float(text) for text in self.valid[1:-1].split(","))
+        if self.valid[0] not in "([" or self.valid[-1] not in ")]" or not low < high:
+            raise ValueError(f"parameter {self.name}: bad range {self.valid!r}")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+
+    @property
+    def required(self):
+        """True if a vehicle file must give it (no default)."""
+        return self.default is None
+
+    @property
+    def positive(self):
+        """True if the range is ``value > 0``."""
+        return self.low == 0 and self.valid[0] == "("
+
+    @property
+    def may_be_infinite(self):
+        """True if +inf is valid (``k_yd``: rigid yaw damper mountings)."""
+        return self.high == math.inf and self.valid[-1] == "]"
+
+    def contains(self, value):
+        """True if the float ``value`` lies in the valid range (never for nan)."""
+        above = value > self.low if self.valid[0] == "(" else value >= self.low
+        below = value < self.high if self.valid[-1] == ")" else value <= self.high
+        return above and below
+
+    def check(self, value):
+        """``value`` as a float in the valid range, else ValueError naming the parameter, its
+        range, the value and its unit (numpy scalars are numbers; bools and strings are not).
+        """
+        value = _validate.number(value, self.name, self.unit, finite=not self.may_be_infinite)
+        if self.contains(value):
+            return value
+        if self.positive and self.high == math.inf:
+            rule = "be positive"
+        elif (self.low, self.high, self.valid[0]) == (0, math.inf, "["):
+            rule = "not be negative"
+        else:
+            rule = f"lie in {self.valid}"
+        unit = f" {self.unit}" if self.unit != "-" and math.isfinite(value) else ""
+        hint = f" ({self.hint})" if self.hint else ""
+        raise ValueError(f"{self.name} must {rule}, got {_validate.show(value)}{unit}{hint}")
+
+
+_POSITIVE, _NOT_NEGATIVE, _ANY = "(0, inf)", "[0, inf)", "(-inf, inf)"
+
+#: The numeric parameters, one row each, in vehicle file order (rows of a table together).
+PARAMETERS = (
+    Parameter("m_c", "carbody", "kg", _POSITIVE, "carbody mass"),
+    Parameter("I_cx", "carbody", "kg m^2", _POSITIVE, "carbody roll inertia"),
+    Parameter("I_cz", "carbody", "kg m^2", _POSITIVE, "carbody yaw inertia"),
+
+    Parameter("m_b", "bogie", "kg", _POSITIVE, "bogie frame mass"),
+    Parameter("I_bx", "bogie", "kg m^2", _POSITIVE, "bogie roll inertia"),
+    Parameter("I_bz", "bogie", "kg m^2", _POSITIVE, "bogie yaw inertia"),
+
+    Parameter("m_w", "wheelset", "kg", _POSITIVE, "wheelset mass"),
+    Parameter("I_wz", "wheelset", "kg m^2", _POSITIVE, "wheelset yaw inertia"),
+    Parameter("r0", "wheelset", "m", _POSITIVE, "rolling radius"),
+    Parameter("e", "wheelset", "m", _POSITIVE, "half the distance between the contact points"),
+    Parameter("gamma", "wheelset", "-", _NOT_NEGATIVE, "effective conicity"),
+
+    Parameter("k_sx", "secondary", "N/m", _NOT_NEGATIVE,
+              "secondary longitudinal stiffness, per element"),
+    Parameter("k_sy", "secondary", "N/m", _NOT_NEGATIVE,
+              "secondary lateral stiffness, per element"),
+    Parameter("k_sz", "secondary", "N/m", _NOT_NEGATIVE,
+              "secondary vertical stiffness, per element"),
+    Parameter("c_sx", "secondary", "N s/m", _NOT_NEGATIVE,
+              "secondary longitudinal damping, per element"),
+    Parameter("c_sy", "secondary", "N s/m", _NOT_NEGATIVE,
+              "secondary lateral damping, per element"),
+    Parameter("c_sz", "secondary", "N s/m", _NOT_NEGATIVE,
+              "secondary vertical damping, per element"),
+    Parameter("d_s", "secondary", "m", _NOT_NEGATIVE,
+              "lateral half-spacing of the secondary elements"),
+
+    Parameter("k_px", "primary", "N/m", _NOT_NEGATIVE,
+              "primary longitudinal stiffness, per element"),
+    Parameter("k_py", "primary", "N/m", _NOT_NEGATIVE, "primary lateral stiffness, per element"),
+    Parameter("k_pz", "primary", "N/m", _NOT_NEGATIVE,
+              "primary vertical stiffness, per element"),
+    Parameter("c_px", "primary", "N s/m", _NOT_NEGATIVE,
+              "primary longitudinal damping, per element"),
+    Parameter("c_py", "primary", "N s/m", _NOT_NEGATIVE, "primary lateral damping, per element"),
+    Parameter("c_pz", "primary", "N s/m", _NOT_NEGATIVE, "primary vertical damping, per element"),
+    Parameter("d_p", "primary", "m", _NOT_NEGATIVE, "lateral half-spacing of the primary elements"),
+
+    Parameter("l", "geometry", "m", _NOT_NEGATIVE, "half the distance between bogie centres"),
+    Parameter("a", "geometry", "m", _NOT_NEGATIVE, "half wheelbase"),
+    Parameter("h_cs", "geometry", "m", _ANY,
+              "carbody centre of mass above the secondary suspension"),
+    Parameter("h_sb", "geometry", "m", _ANY,
+              "secondary suspension above the bogie centre of mass"),
+    Parameter("h_bp", "geometry", "m", _ANY,
+              "bogie centre of mass above the primary suspension"),
+
+    Parameter("Q", "contact", "N", _POSITIVE, "wheel load"),
+    Parameter("chi_x", "contact", "-", _POSITIVE, "longitudinal creep coefficient, f11 = chi_x Q"),
+    Parameter("chi_y", "contact", "-", _POSITIVE, "lateral creep coefficient, f22 = chi_y Q"),
+    Parameter("chi_s", "contact", "-", _NOT_NEGATIVE,
+              "lateral/spin creep coefficient, f23 = chi_s Q r0"),
+    Parameter("chi_z", "contact", "-", _NOT_NEGATIVE,
+              "spin creep coefficient, f33 = chi_z Q r0^2"),
+    Parameter("c_g", "contact", "N/m", _NOT_NEGATIVE,
+              "lateral gravitational stiffness before spin reduction"),
+    # Negative on real profiles (docs/model.md), so any sign.
+    Parameter("c_gpsi", "contact", "N m/rad", _ANY, "gravitational yaw stiffness, per wheelset",
+              default=0.0),
+
     # The optional elements of docs/model.md, "Yaw dampers, anti-roll bars, gravitational yaw
     # stiffness": a table left out of a vehicle file means the element is not fitted.
-    "yaw_damper": {
-        "d_yd": ("m", "lateral half-spacing of the yaw dampers"),
-        "c_yd": ("N s/m", "yaw damper damping, per element"),
-        "k_yd": ("N/m", "yaw damper end-mounting (series) stiffness, per element"),
-    },
-    "anti_roll_bar": {
-        "k_arb": ("N m/rad", "anti-roll bar torsional stiffness, per bogie"),
-    },
-}
+    Parameter("d_yd", "yaw_damper", "m", _NOT_NEGATIVE,
+              "lateral half-spacing of the yaw dampers", default=0.0, whole_table=True),
+    Parameter("c_yd", "yaw_damper", "N s/m", _NOT_NEGATIVE, "yaw damper damping, per element",
+              default=0.0, whole_table=True),
+    Parameter("k_yd", "yaw_damper", "N/m", "(0, inf]",
+              "yaw damper end-mounting (series) stiffness, per element",
+              default=math.inf, hint="leave it out, or inf, for rigid mountings"),
 
-#: Tables that a vehicle file may leave out, and keys that may be left out of their table:
-#: the value that means "not fitted" (docs/model.md, "Yaw dampers, anti-roll bars, ...").
-OPTIONAL_TABLES = ("yaw_damper", "anti_roll_bar")
-OPTIONAL_PARAMETERS = MappingProxyType({"c_gpsi": 0.0, "d_yd": 0.0, "c_yd": 0.0,
-                                        "k_yd": math.inf, "k_arb": 0.0})
-_OPTIONAL_IN_TABLE = ("c_gpsi", "k_yd")
+    Parameter("k_arb", "anti_roll_bar", "N m/rad", _NOT_NEGATIVE,
+              "anti-roll bar torsional stiffness, per bogie", default=0.0, whole_table=True),
+)
+
+_BY_NAME = MappingProxyType({p.name: p for p in PARAMETERS})
+_NUMERIC = tuple(_BY_NAME)
+
+# -- views derived from PARAMETERS (read-only; other modules read them) --------------------
+#: The numeric parameters grouped as in a vehicle file: ``{table: {name: (unit, meaning)}}``.
+PARAMETER_GROUPS = MappingProxyType({
+    group: MappingProxyType({p.name: (p.unit, p.description)
+                             for p in PARAMETERS if p.group == group})
+    for group in dict.fromkeys(p.group for p in PARAMETERS)})
 
 #: Unit of every numeric parameter.
-PARAMETER_UNITS = MappingProxyType(
-    {key: unit for group in PARAMETER_GROUPS.values() for key, (unit, _) in group.items()})
+PARAMETER_UNITS = MappingProxyType({p.name: p.unit for p in PARAMETERS})
+
+#: Keys that may be left out of a vehicle file, with the value that means "not fitted"
+#: (docs/model.md, "Yaw dampers, anti-roll bars, ...").
+OPTIONAL_PARAMETERS = MappingProxyType({p.name: p.default for p in PARAMETERS if not p.required})
+
+#: Tables that a vehicle file may leave out: all their keys are optional.
+OPTIONAL_TABLES = tuple(group for group, keys in PARAMETER_GROUPS.items()
+                        if set(keys) <= set(OPTIONAL_PARAMETERS))
+# Keys that may be left out of a table that is given.
+_OPTIONAL_IN_TABLE = tuple(p.name for p in PARAMETERS if not p.required and not p.whole_table)
 
 #: The model layouts: which bodies move (docs/model.md "Bodies"; docs/model.md).
 LAYOUTS = ("vehicle", "bogie", "wheelset")
 
-_NUMERIC = tuple(PARAMETER_UNITS)
-_POSITIVE = ("m_c", "I_cx", "I_cz", "m_b", "I_bx", "I_bz", "m_w", "I_wz", "r0", "e", "Q",
-             "chi_x", "chi_y")
-_NON_NEGATIVE = tuple(k for k in _NUMERIC if k[:2] in ("k_", "c_") and k != "c_gpsi") + (
-    "gamma", "chi_s", "chi_z", "d_s", "d_p", "l", "a", "d_yd")
-#: May be +inf: the yaw damper's series stiffness (rigid mountings, a pure damper).
-_MAY_BE_INFINITE = ("k_yd",)
 _TEXT_KEYS = ("name", "layout", "notes")
 #: The keys derived from a vehicle file's wheel/rail pair (railss.vehicle_file, docs/contact.md
 #: section 5), and the words that begin their notes.
@@ -118,11 +231,34 @@ class VehicleError(ValueError):
     """A vehicle's parameters or file are invalid; the message names the key and the source."""
 
 
-@dataclasses.dataclass(frozen=True)
+def _parameter_dataclass(cls):
+    """``cls`` made a frozen dataclass whose fields come from :data:`PARAMETERS`.
+
+    Positional order: ``name``, ``layout``, the required parameters, ``notes``, the optional
+    parameters with their "not fitted" defaults, ``contact_pair`` (as before the table).
+    ``make_dataclass`` is the dataclasses way to build fields from data; written out, each
+    parameter would be a second row to keep in step with the table.
+    """
+    fields = [("name", str), ("layout", str)]
+    fields += [(p.name, float) for p in PARAMETERS if p.required]
+    fields += [("notes", "MappingProxyType[str, str]",
+                dataclasses.field(default_factory=dict, hash=False))]
+    fields += [(p.name, float, dataclasses.field(default=p.default))
+               for p in PARAMETERS if not p.required]
+    # The wheel/rail pair the contact keys were derived from (railss.vehicle_file), or empty;
+    # like notes, not part of the vehicle's value.
+    fields += [("contact_pair", "MappingProxyType[str, object]",
+                dataclasses.field(default_factory=dict, compare=False, hash=False))]
+    namespace = {k: v for k, v in vars(cls).items() if k not in ("__dict__", "__weakref__")}
+    return dataclasses.make_dataclass(cls.__name__, fields, namespace=namespace, frozen=True)
+
+
+@_parameter_dataclass
 class Vehicle:
     """A railway vehicle's parameters for the lateral model (SI units).
 
-    Every numeric attribute is listed with its unit in :data:`PARAMETER_GROUPS`; "per element"
+    Every numeric attribute is a row of :data:`PARAMETERS` (its unit, range and meaning),
+    which also makes the dataclass fields (``_parameter_dataclass``); "per element"
     is one of the two identical left/right spring-damper elements at each suspension location
     (docs/model.md "Suspension"). Instances are immutable and validated on creation; use
     :meth:`replace` for a changed copy.
@@ -147,68 +283,11 @@ class Vehicle:
         part of equality; :meth:`replace` drops it when it changes a derived key or an input
         of the derivation (``Q``, ``r0``).
     m_c, I_cx, ... : float
-        The numeric parameters of :data:`PARAMETER_GROUPS`, all required but those of
-        :data:`OPTIONAL_PARAMETERS`. ``k_yd`` may be ``inf`` (rigid mountings); ``c_gpsi``
-        may be negative (it is on real profiles); a finite ``k_yd`` needs ``c_yd > 0``.
+        The numeric parameters of :data:`PARAMETERS`, in their units and valid ranges, all
+        required but those of :data:`OPTIONAL_PARAMETERS`. ``k_yd`` may be ``inf`` (rigid
+        mountings); ``c_gpsi`` may be negative (it is on real profiles); a finite ``k_yd``
+        needs ``c_yd > 0``.
     """
-
-    name: str
-    layout: str
-    # [carbody]  (units and meanings: PARAMETER_GROUPS)
-    m_c: float
-    I_cx: float
-    I_cz: float
-    # [bogie]  (units and meanings: PARAMETER_GROUPS)
-    m_b: float
-    I_bx: float
-    I_bz: float
-    # [wheelset]  (units and meanings: PARAMETER_GROUPS)
-    m_w: float
-    I_wz: float
-    r0: float
-    e: float
-    gamma: float
-    # [secondary]  (units and meanings: PARAMETER_GROUPS)
-    k_sx: float
-    k_sy: float
-    k_sz: float
-    c_sx: float
-    c_sy: float
-    c_sz: float
-    d_s: float
-    # [primary]  (units and meanings: PARAMETER_GROUPS)
-    k_px: float
-    k_py: float
-    k_pz: float
-    c_px: float
-    c_py: float
-    c_pz: float
-    d_p: float
-    # [geometry]  (units and meanings: PARAMETER_GROUPS)
-    l: float
-    a: float
-    h_cs: float
-    h_sb: float
-    h_bp: float
-    # [contact]  (units and meanings: PARAMETER_GROUPS)
-    Q: float
-    chi_x: float
-    chi_y: float
-    chi_s: float
-    chi_z: float
-    c_g: float
-    notes: "MappingProxyType[str, str]" = dataclasses.field(
-        default_factory=dict, hash=False)
-    # Optional elements, default not fitted (after notes: positional use stays valid).
-    c_gpsi: float = OPTIONAL_PARAMETERS["c_gpsi"]  # [contact]
-    d_yd: float = OPTIONAL_PARAMETERS["d_yd"]  # [yaw_damper]
-    c_yd: float = OPTIONAL_PARAMETERS["c_yd"]
-    k_yd: float = OPTIONAL_PARAMETERS["k_yd"]
-    k_arb: float = OPTIONAL_PARAMETERS["k_arb"]  # [anti_roll_bar]
-    # The wheel/rail pair the contact keys were derived from (railss.contact), or empty;
-    # like notes, not part of the vehicle's value.
-    contact_pair: "MappingProxyType[str, object]" = dataclasses.field(
-        default_factory=dict, compare=False, hash=False)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -217,23 +296,12 @@ class Vehicle:
         if self.layout not in LAYOUTS:
             raise VehicleError(f"{source}: layout {self.layout!r} is not one of {LAYOUTS}"
                                + _validate.suggest(str(self.layout), LAYOUTS))
-        for key in _NUMERIC:
-            try:  # numpy scalars are numbers too; bools, strings and 10**400 are not
-                value = _validate.number(getattr(self, key), key, PARAMETER_UNITS[key],
-                                         finite=key not in _MAY_BE_INFINITE)
+        for parameter in PARAMETERS:
+            try:
+                value = parameter.check(getattr(self, parameter.name))
             except ValueError as error:
                 raise VehicleError(f"{source}: {error}") from None
-            if math.isnan(value) or value == -math.inf:  # k_yd: +inf (rigid) only
-                raise VehicleError(f"{source}: {key} must be positive (inf: rigid), got "
-                                   f"{value!r}")
-            if key in _POSITIVE and value <= 0:
-                raise VehicleError(f"{source}: {key} must be positive, got {value!r}")
-            if key in _NON_NEGATIVE and value < 0:
-                raise VehicleError(f"{source}: {key} must not be negative, got {value!r}")
-            object.__setattr__(self, key, value)
-        if self.k_yd <= 0:
-            raise VehicleError(f"{source}: k_yd must be positive, got {self.k_yd!r} (leave it "
-                               f"out, or inf, for rigid mountings)")
+            object.__setattr__(self, parameter.name, value)
         if self.c_yd == 0 and math.isfinite(self.k_yd):
             raise VehicleError(f"{source}: yaw damper with k_yd = {self.k_yd!r} N/m but no "
                                f"damping (c_yd = 0): give c_yd > 0, or leave k_yd out (no yaw "
@@ -363,7 +431,8 @@ class Vehicle:
             where, key = unknown[0]
             valid = _NUMERIC + _TEXT_KEYS + tuple(PARAMETER_GROUPS)
             hint = _validate.suggest(key, valid)
-            home = _group_of(difflib.get_close_matches(key, _NUMERIC, n=1, cutoff=0.6))
+            close = difflib.get_close_matches(key, _NUMERIC, n=1, cutoff=0.6)
+            home = f" (in table [{_BY_NAME[close[0]].group}])" if close else ""
             raise VehicleError(f"{source}: unknown key {where!r}{hint}{home}")
         missing = [f"{group}.{key}" for group, keys in PARAMETER_GROUPS.items()
                    if group not in OPTIONAL_TABLES or group in data
@@ -382,13 +451,6 @@ class Vehicle:
             raise VehicleError(f"{source}: {error}") from None
 
 
-def _group_of(matches):
-    for group, keys in PARAMETER_GROUPS.items():
-        if matches and matches[0] in keys:
-            return f" (in table [{group}])"
-    return ""
-
-
 def parameter_names(parameter):
     """The numeric parameter name(s) as a tuple; an unknown name is a VehicleError with a
     suggestion. ``parameter`` is a name (``"gamma"``) or a sequence of names set together.
@@ -397,8 +459,8 @@ def parameter_names(parameter):
     if not names:
         raise ValueError("give at least one parameter name")
     for name in names:
-        if name not in PARAMETER_UNITS:
+        if name not in _BY_NAME:
             raise VehicleError(f"unknown numeric parameter {name!r}"
-                               + _validate.suggest(str(name), tuple(PARAMETER_UNITS))
-                               + f" (parameters: {', '.join(PARAMETER_UNITS)})")
+                               + _validate.suggest(str(name), _NUMERIC)
+                               + f" (parameters: {', '.join(_NUMERIC)})")
     return names
