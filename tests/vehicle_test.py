@@ -279,3 +279,71 @@ def test_manchester_preset_maps_the_benchmark():
         assert "derived (railss.contact) from S1002 on 60E1 at 1:40" in v.notes[key]
     assert v.c_gpsi < 0  # destabilising, as real profiles give (docs/model.md)
     assert set(v.notes) >= set(v.parameters()) - {"d_yd", "c_yd", "k_yd", "k_arb"}
+
+
+# -- the parameter table: every view derives from railss.vehicle.PARAMETERS ------------------
+
+
+def test_the_views_derive_from_the_one_parameter_table():
+    import dataclasses
+    from railss.vehicle import (OPTIONAL_TABLES, PARAMETER_UNITS, PARAMETERS, Parameter,
+                                Vehicle, parameter_names)
+    names = [p.name for p in PARAMETERS]
+    assert len(names) == len(set(names))
+    # the rows of a table stand together, so table order is vehicle file order
+    groups = [p.group for p in PARAMETERS]
+    assert list(PARAMETER_GROUPS) == list(dict.fromkeys(groups))
+    assert groups == sorted(groups, key=groups.index)
+    # every row in exactly one group, with its unit and meaning
+    in_groups = [k for keys in PARAMETER_GROUPS.values() for k in keys]
+    assert in_groups == names == list(PARAMETER_UNITS) == list(parameter_names(names))
+    for p in PARAMETERS:
+        assert PARAMETER_GROUPS[p.group][p.name] == (p.unit, p.description)
+        assert PARAMETER_UNITS[p.name] == p.unit and p.unit and p.description
+    # defaults lie in their range; whole_table only for a default in an optional table
+    for p in PARAMETERS:
+        assert p.required or p.contains(p.default), p.name
+        assert not p.whole_table or (not p.required and p.group in OPTIONAL_TABLES), p.name
+        assert p.may_be_infinite == (p.name == "k_yd")
+    assert dict(OPTIONAL_PARAMETERS) == {p.name: p.default for p in PARAMETERS if not p.required}
+    assert all(all(not p.required for p in PARAMETERS if p.group == g) for g in OPTIONAL_TABLES)
+    # the Vehicle fields: name, layout, the required rows, notes, the optional rows, the pair
+    fields = [f.name for f in dataclasses.fields(Vehicle)]
+    assert fields == (["name", "layout"] + [p.name for p in PARAMETERS if p.required]
+                      + ["notes"] + list(OPTIONAL_PARAMETERS) + ["contact_pair"])
+    assert all(f.default == OPTIONAL_PARAMETERS[f.name] for f in dataclasses.fields(Vehicle)
+               if f.name in OPTIONAL_PARAMETERS)
+    with pytest.raises(ValueError, match="bad range"):
+        Parameter("x", "carbody", "kg", "(0, -1)", "backwards")
+
+
+@pytest.mark.parametrize("preset", railss.preset_names())
+def test_every_required_parameter_is_in_every_preset(preset):
+    from railss.vehicle import PARAMETERS
+    vehicle = railss.load_vehicle(preset)
+    assert set(vehicle.parameters()) == {p.name for p in PARAMETERS}
+    data = vehicle.to_dict()
+    derived = railss.vehicle.CONTACT_DERIVED if vehicle.contact_pair else ()
+    for p in PARAMETERS:
+        if p.required and p.name not in derived:
+            assert p.name in data[p.group], (preset, p.name)
+
+
+def test_a_range_error_names_the_unit_and_a_bounded_range(seed):
+    from railss.vehicle import Parameter
+    with pytest.raises(railss.VehicleError, match=r"m_w must be positive, got -1.0 kg$"):
+        seed.replace(m_w=-1.0)
+    with pytest.raises(railss.VehicleError, match=r"gamma must not be negative, got -0.1$"):
+        seed.replace(gamma=-0.1)
+    bounded = Parameter("ratio", "contact", "-", "[0, 1]", "a ratio")
+    assert bounded.check(1) == 1.0
+    with pytest.raises(ValueError, match=r"ratio must lie in \[0, 1\], got 1.5$"):
+        bounded.check(1.5)
+
+
+def test_keyword_and_positional_construction(seed):
+    from railss.vehicle import Vehicle
+    values = seed.parameters()
+    assert Vehicle(name="seed", layout="vehicle", notes=dict(seed.notes), **values) == seed
+    required = [v for k, v in values.items() if k not in OPTIONAL_PARAMETERS]
+    assert Vehicle("seed", "vehicle", *required, dict(seed.notes)) == seed
