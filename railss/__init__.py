@@ -57,7 +57,7 @@ _API = {
     "response": ("frequency_response", "simulate", "default_dt", "rms_response", "ride_index", "sperling_weight", "sperling_index", "track_delays", "SAMPLES_PER_WAVELENGTH", "POLE_STEP", "UnstableWarning",),
     "stability_plot": ("critical_speed_sweep_plot", "damping_plot", "pole_locus_plot", "pole_map_plot", "sensitivity_plot", "stability_map_plot",),
     "response_plot": ("track_bode_plot", "bode_gain_phase", "time_response_plot", "seed_time_plot", "seed_critical_plot", "describe_output", "output_unit", "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS",),
-    "contact": ("Profile", "ContactGeometry", "wheel_profile", "rail_profile", "read_profile_csv", "profile_names", "contact_geometry", "equivalent_conicity", "hertz_ellipse", "kalker_coefficients", "creep_coefficients", "contact_parameters", "critical_speed_amplitude", "KALKER_TABLE",),
+    "contact": ("Profile", "ContactGeometry", "wheel_profile", "rail_profile", "read_profile_csv", "profile_names", "contact_geometry", "equivalent_conicity", "hertz_ellipse", "kalker_coefficients", "creep_coefficients", "contact_parameters",),
     "contact_plot": ("contact_geometry_plot", "equivalent_conicity_plot", "critical_speed_amplitude_plot", "profile_plot",),
     "config": ("defaults", "reset_defaults", "set_defaults",),
     "study": ("StabilityStudy", "StabilityResults", "speed_grid", "conicity_grid", "TIME_OUTPUTS",),

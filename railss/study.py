@@ -24,7 +24,8 @@ import pandas as pd
 from . import _validate
 from ._progress import progress_bar
 from .config import defaults
-from .contact import PARAMETER_Y, contact_geometry, critical_speed_amplitude, equivalent_conicity
+from .contact import contact_geometry, equivalent_conicity
+from .contact.parameters import PARAMETER_Y
 from .model import layout_coordinates
 from .response import UnstableWarning, frequency_response, rms_response, ride_index, simulate
 from .response_plot import CARBODY_OUTPUTS, WHEELSET_OUTPUTS

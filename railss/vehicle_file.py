@@ -14,7 +14,7 @@ from importlib import resources
 from pathlib import Path
 
 from . import _validate
-from .contact import contact_parameters, parse_inclination
+from .contact import PAIR_DEFAULTS, contact_parameters, parse_inclination
 from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, Vehicle, VehicleError
 
 __all__ = ["load_vehicle", "preset_names", "vehicle_from_dict"]
@@ -92,8 +92,6 @@ def vehicle_from_dict(data, source="<dict>"):
 #: Keys a vehicle file's [contact] table may hold to name its wheel/rail pair.
 _PAIR_KEYS = ("wheel", "rail", "inclination", "gauge", "flange_back", "amplitude",
                      "E", "nu")
-_PAIR_DEFAULTS = {"inclination": 1 / 40, "gauge": 1.435, "flange_back": 1.360,
-                  "amplitude": 3e-3, "E": 210e9, "nu": 0.3}
 
 
 def _pair_settings(contact):
@@ -109,10 +107,10 @@ def _pair_settings(contact):
     dict
         ``wheel``, ``rail`` as given, and ``inclination`` [-] or ``"1:N"``, ``gauge`` [m],
         ``flange_back`` [m], ``amplitude`` [m], ``E`` [Pa], ``nu`` [-] (given, or the
-        defaults of :func:`contact_parameters`): the :attr:`railss.Vehicle.contact_pair`.
+        defaults, :data:`railss.contact.PAIR_DEFAULTS`): the :attr:`railss.Vehicle.contact_pair`.
     """
     return {"wheel": contact.get("wheel"), "rail": contact.get("rail"),
-            **{key: contact.get(key, default) for key, default in _PAIR_DEFAULTS.items()}}
+            **{key: contact.get(key, default) for key, default in PAIR_DEFAULTS.items()}}
 
 
 def _derive_contact(data, source):

@@ -1,0 +1,152 @@
+"""Equivalent conicity after EN 15302: the integration method and the linear regression.
+
+docs/contact.md section 3. :func:`equivalent_conicity` takes a :func:`contact_geometry`
+table or a tabulated ``(y, delta_r)`` pair.
+"""
+
+import functools
+import math
+import warnings
+
+import numpy as np
+import pandas as pd
+from scipy import special
+
+from .. import _validate
+from .checks import number_array
+
+__all__ = ["equivalent_conicity"]
+
+
+def _geometry_arrays(geometry):
+    """(y, delta_r, flange limits, e0, r0) from a ContactGeometry or a (y, delta_r) pair."""
+    if isinstance(geometry, pd.DataFrame):
+        y, dr = geometry["y"].to_numpy(float), geometry["delta_r"].to_numpy(float)
+        limits = geometry.attrs.get("y_flange", (-math.inf, math.inf))
+        return y, dr, limits, geometry.attrs.get("e0"), geometry.attrs.get("r0")
+    try:
+        y, dr = (number_array(a, "y, delta_r", "m").ravel() for a in geometry)
+    except (TypeError, ValueError):
+        raise ValueError("geometry must be a contact_geometry table or a pair of arrays "
+                         "(y, delta_r) [m]") from None
+    if y.shape != dr.shape or y.size < 3:
+        raise ValueError(f"y and delta_r must be 1-D of equal length >= 3, got {y.shape} and "
+                         f"{dr.shape}")
+    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(dr))):
+        raise ValueError("y and delta_r must be finite [m]")
+    if np.any(np.diff(y) <= 0):
+        raise ValueError("y must be strictly increasing [m]")
+    return y, dr, (-math.inf, math.inf), None, None
+
+
+def _potential(y, dr):
+    """S(y) = integral of delta_r dy from y[0], exact for delta_r linear between points."""
+    seg = np.diff(y) * (dr[:-1] + dr[1:]) / 2
+    nodes = np.concatenate([[0.0], np.cumsum(seg)])
+    slope = np.diff(dr) / np.diff(y)
+
+    def S(x):
+        k = np.clip(np.searchsorted(y, x, side="right") - 1, 0, y.size - 2)
+        t = x - y[k]
+        return nodes[k] + dr[k] * t + 0.5 * slope[k] * t ** 2
+    return S
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss_legendre(n):
+    return special.roots_legendre(n)  # (no LAPACK call, unlike numpy's leggauss)
+
+
+def equivalent_conicity(geometry, amplitudes, n_nodes=256):
+    """Equivalent conicity at each amplitude: EN 15302's integration and its linear regression.
+
+    EN 15302 method (docs/contact.md section 3): the wheelset's kinematic oscillation
+    ``y'' = -delta_r(y) / (2 e r0)`` is integrated on the nonlinear ``delta_r(y)`` between the
+    turning points ``y_c -+ amplitude`` (equal potential ``S = integral delta_r dy`` at both);
+    its wavelength ``L`` gives the equivalent conicity by Klingel's formula
+    ``tan(gamma_e) = (2 pi / L)^2 e r0``. The product ``e r0`` cancels: the conicity depends on
+    ``delta_r(y)`` alone. The regression method fits a straight line to ``delta_r`` over
+    ``y_c -+ amplitude`` and takes half its slope.
+
+    Parameters
+    ----------
+    geometry : ContactGeometry or (array_like, array_like)
+        A :func:`contact_geometry` table, or ``(y, delta_r)`` [m] (e.g. a standard's
+        tabulated function), ``y`` increasing; linear between points.
+    amplitudes : array_like
+        Lateral amplitudes of the wheelset [m] (half the peak-to-peak excursion).
+    n_nodes : int
+        Gauss-Legendre nodes of the wavelength integral.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``amplitude`` [m], ``conicity`` (EN 15302 integration) [-],
+        ``conicity_regression`` [-], ``centre`` (the oscillation's centre ``y_c``) [m] and,
+        for a contact_geometry table, ``wavelength`` (Klingel, with its ``e0`` and ``r0``)
+        [m]. NaN, with a warning, where the oscillation reaches beyond the table or onto the
+        flange, or ``delta_r`` does not restore the wheelset.
+    """
+    y, dr, (flange_lo, flange_hi), e0, r0 = _geometry_arrays(geometry)
+    amplitudes = np.atleast_1d(number_array(amplitudes, "amplitudes", "m"))
+    if not np.all(np.isfinite(amplitudes)) or np.any(amplitudes <= 0):
+        raise ValueError("amplitudes must be finite and > 0 [m]")
+    if np.any(amplitudes > 0.1):
+        raise ValueError(f"amplitude {amplitudes.max():g} m: give metres (3 mm is 0.003)")
+    low, high = max(y[0], flange_lo), min(y[-1], flange_hi)
+    S = _potential(y, dr)
+    # oscillation centre: S(c + a) = S(c - a); S is convex where delta_r rises, so bisect on c
+    lo_c, hi_c = np.full(amplitudes.size, low), np.full(amplitudes.size, high)
+    lo_c, hi_c = lo_c + amplitudes, hi_c - amplitudes
+    inside = lo_c <= hi_c
+    c = np.where(inside, (lo_c + hi_c) / 2, np.nan)
+    a_, b_ = np.where(inside, lo_c, 0.0), np.where(inside, hi_c, 0.0)
+
+    def balance(cc):
+        return S(cc + amplitudes) - S(cc - amplitudes)
+
+    fa, fb = balance(a_), balance(b_)
+    found = inside & (fa <= 0) & (fb >= 0)
+    for _ in range(60):
+        mid = (a_ + b_) / 2
+        fm = balance(mid)
+        up = fm > 0
+        b_, a_ = np.where(up, mid, b_), np.where(up, a_, mid)
+    c = np.where(found, (a_ + b_) / 2, np.nan)
+    nodes, weights = _gauss_legendre(_validate.count(n_nodes, "n_nodes", minimum=2))
+    theta = (nodes + 1) * math.pi / 2  # y = c - a cos(theta): turning points at 0 and pi
+    ok = np.isfinite(c)
+    cc = np.where(ok, c, 0.0)
+    yy = cc[:, None] - amplitudes[:, None] * np.cos(theta)[None, :]
+    top = S(cc + amplitudes)
+    drop = top[:, None] - S(yy)
+    valid = ok & np.all(drop > 0, axis=1)
+    integrand = amplitudes[:, None] * np.sin(theta)[None, :] / np.sqrt(np.where(drop > 0, drop,
+                                                                                np.nan))
+    half = (math.pi / 2) * (integrand @ weights)  # integral dy / sqrt(S_top - S) over a half
+    # L / sqrt(e r0) = 2 * half * sqrt(2): psi^2 = (S_top - S) / (e r0) from y'' = -dr/(2 e r0)
+    wavelength_unit = 2 * half
+    conicity = np.where(valid, (2 * math.pi / wavelength_unit) ** 2, np.nan)
+    regression = np.full(amplitudes.size, np.nan)
+    for k in np.flatnonzero(valid):
+        xs = np.linspace(c[k] - amplitudes[k], c[k] + amplitudes[k], 201)
+        regression[k] = np.polyfit(xs, np.interp(xs, y, dr), 1)[0] / 2
+    if not np.all(valid):
+        bad = amplitudes[~valid]
+        warnings.warn(f"equivalent conicity is NaN at amplitude(s) {', '.join(f'{a * 1e3:g}' for a in bad[:5])}"
+                      f"{' ...' if bad.size > 5 else ''} mm: the oscillation reaches beyond "
+                      f"the table ({low * 1e3:g} to {high * 1e3:g} mm, flange contact "
+                      f"excluded) or delta_r does not restore the wheelset", stacklevel=2)
+    table = pd.DataFrame({"amplitude": amplitudes, "conicity": conicity,
+                          "conicity_regression": regression, "centre": c})
+    if e0 is not None and r0 is not None:
+        table["wavelength"] = np.where(valid, wavelength_unit * math.sqrt(e0 * r0), np.nan)
+    table.attrs.update(units={"amplitude": "m", "conicity": "-", "conicity_regression": "-",
+                              "centre": "m", "wavelength": "m"}, method="EN 15302",
+                       range=(low, high))
+    if isinstance(geometry, pd.DataFrame):
+        table.attrs.update({k: geometry.attrs[k] for k in
+                            ("wheel", "rail", "gauge", "inclination", "flange_back", "r0")
+                            if k in geometry.attrs})
+    return table
+
