@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 import railss
-from railss import contact
+from railss.contact.geometry import FINE, WINDOW, Side
 
 N_POSITIONS, N_AMPLITUDES = 1000, 60
 BASELINE_POSITIONS, BASELINE_AMPLITUDES = 8, 6
@@ -54,9 +54,9 @@ class PlainSide:
         self.offset, self.r0 = side.offset, side.r0
         self.rail_y, self.rail_z = side.rail_y.tolist(), side.rail_z.tolist()
         self.coarse = side.coarse.tolist()
-        self.coarse_z = side._coarse_Z.tolist()
+        self.coarse_z = side.coarse_Z.tolist()
         wheel = side.wheel
-        fine = np.arange(wheel.y[0], wheel.y[-1], contact._FINE)
+        fine = np.arange(wheel.y[0], wheel.y[-1], FINE)
         self.fine_s, self.fine_z = fine.tolist(), (-(side.r0 + wheel.height(fine))).tolist()
 
     def rail(self, y):
@@ -77,8 +77,8 @@ class PlainSide:
             g = self.gap(s, Z, y, c, sn)
             if g < best:
                 best, where = g, s
-        k = bisect.bisect_left(self.fine_s, where - contact._WINDOW)
-        while k < len(self.fine_s) and self.fine_s[k] <= where + contact._WINDOW:
+        k = bisect.bisect_left(self.fine_s, where - WINDOW)
+        while k < len(self.fine_s) and self.fine_s[k] <= where + WINDOW:
             g = self.gap(self.fine_s[k], self.fine_z[k], y, c, sn)
             best = min(best, g)
             k += 1
@@ -125,7 +125,7 @@ def baseline_conicity(y, dr, amplitudes, n=256):
 def main():
     railss_run()  # warm up (imports, caches)
     t_railss, (geometry, table) = best_time(railss_run)
-    left = contact._Side(railss.wheel_profile("S1002"), railss.rail_profile("60E1"), 0.46,
+    left = Side(railss.wheel_profile("S1002"), railss.rail_profile("60E1"), 0.46,
                          1.360, 1.435, 1 / 40)
     plain = PlainSide(left)
     ys = np.linspace(-0.005, 0.005, BASELINE_POSITIONS).tolist()

@@ -9,6 +9,7 @@ import csv
 import functools
 import json
 import math
+import re
 import warnings
 from pathlib import Path
 
@@ -17,7 +18,8 @@ import numpy as np
 import pytest
 
 import railss
-from railss import cli, contact
+from railss import cli
+from railss.contact.parameters import gravitational_stiffness
 
 DATA = Path(__file__).parent / "data"
 R0 = 0.46
@@ -93,7 +95,7 @@ def test_cone_gravitational_stiffnesses_are_the_textbook_ones():
     geometry = cone_on_knife(taper)
     e = geometry.attrs["e0"]
     conicity = railss.equivalent_conicity(geometry, [2e-3])
-    c_g, c_gpsi, _ = contact._gravitational(geometry, conicity, Q, 2e-3)
+    c_g, c_gpsi, _ = gravitational_stiffness(geometry, conicity, Q, 2e-3)
     lam = conicity.conicity[0]
     assert lam == pytest.approx(taper * e / (e - (R0 + KNIFE_CROWN) * taper), rel=2e-3)
     assert c_g == pytest.approx(2 * Q * lam / e, rel=5e-3)
@@ -441,3 +443,20 @@ def test_replace_drops_the_pair_when_the_derived_values_no_longer_come_from_it(t
     numbers.to_toml(tmp_path / "numbers.toml")  # without the pair: the numbers, as before
     assert railss.load_vehicle(tmp_path / "numbers.toml") == vehicle
     assert not railss.load_vehicle("seed").contact_pair
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: railss.contact_parameters(Q=True), "wheel load Q"),
+    (lambda: railss.contact_parameters(Q=8e4, amplitude=True), "amplitude"),
+    (lambda: railss.contact_geometry("S1002", "60E1", gauge=True), "gauge"),
+    (lambda: railss.contact_geometry("S1002", "60E1", inclination=False), "inclination"),
+    (lambda: railss.contact_geometry("S1002", "60E1", y=[0.0, True]), "y"),
+    (lambda: railss.equivalent_conicity(cone_on_knife(1 / 40), [True]), "amplitudes"),
+    (lambda: railss.hertz_ellipse(True, 1.0, 2.0), "normal load Q"),
+    (lambda: railss.kalker_coefficients(True), "a/b"),
+    (lambda: railss.creep_coefficients(5e4, 1.0, 2.0, nu=False), "Poisson's ratio nu"),
+])
+def test_contact_numbers_refuse_bools(call, name):
+    # numpy would compute with True as 1 (a wheel load of 1 N); the Vehicle refuses it too
+    with pytest.raises(ValueError, match=f"^{re.escape(name)}.* must be .*numbers?"):
+        call()
