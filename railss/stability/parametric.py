@@ -1,0 +1,411 @@
+"""Stability over parameters (docs/model.md "Track input and stability"): the critical speed
+over one parameter (:func:`critical_speed_sweep`) or over the amplitude-dependent equivalent
+conicity (:func:`critical_speed_amplitude`, docs/contact.md section 6), the stability map over
+(parameter x speed), the parameter value giving a wanted critical speed
+(:func:`solve_parameter`) and the elasticities of the critical speed (:func:`sensitivity`).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+from scipy import optimize
+
+from .. import _dense, _validate
+from .._progress import progress_bar
+from ..model import linear_model
+from ..vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, parameter_names
+from ..vehicle_file import load_vehicle
+from .critical import critical_speed
+from .spectrum import damping_ratio, max_growth, origin_floor
+
+__all__ = ["critical_speed_sweep", "critical_speed_amplitude", "StabilityMap", "stability_map",
+           "solve_parameter", "sensitivity"]
+
+#: Largest number of state matrices eigen-solved in one batched call of :func:`stability_map`.
+BATCH = 8192
+
+
+_DESCRIPTIONS = {k: text for group in PARAMETER_GROUPS.values() for k, (_, text) in group.items()}
+_critical = critical_speed  # solve_parameter's argument critical_speed hides the function
+
+
+def _with(vehicle, names, value):
+    return vehicle.replace(**dict.fromkeys(names, float(value)))
+
+
+def _describe(names):
+    """``name`` or ``name1=name2``, its unit and meaning, for messages and plot labels."""
+    return "=".join(names), PARAMETER_UNITS[names[0]], _DESCRIPTIONS[names[0]]
+
+
+def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
+    """The critical speed for each value of one numeric parameter (the seed paper's section 5).
+
+    Each value is a :func:`critical_speed` call of its own, so the sweep agrees with it point
+    by point. docs/model.md "Track input and stability".
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A Vehicle, a preset name or a TOML file path.
+    parameter : str or tuple of str
+        Numeric parameter name (e.g. ``"gamma"``, the effective conicity [-]); several names are
+        all set to the same value (e.g. ``("k_px", "k_py")``).
+    values : array_like of float
+        The parameter values, in the parameter's unit (:data:`railss.vehicle.PARAMETER_UNITS`).
+    progress : bool or None
+        A progress bar on stderr: True always, False (default) never, None only on a
+        terminal.
+    **kwargs
+        Passed to :func:`critical_speed` (``v_min``, ``v_max`` [m/s], ``tol`` [m/s], ``n_grid``,
+        ``method``: ``"grid"`` for speed over many values).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``value``; ``critical_speed`` [m/s] and ``frequency`` [Hz] and ``wavelength``
+        [m] (NaN unless the status is ``"critical"``); ``mode``; ``status``. ``attrs`` holds
+        ``parameter``, ``unit``, ``description``, ``vehicle``, ``v_min`` and ``v_max`` [m/s].
+
+    Examples
+    --------
+    >>> import railss
+    >>> sweep = railss.critical_speed_sweep("seed", "gamma", [0.02, 0.04, 0.1])
+    >>> sweep.critical_speed.round(1).tolist()
+    [88.9, 61.0, 37.7]
+    """
+    vehicle = load_vehicle(vehicle)
+    names = parameter_names(parameter)
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    rows, result = [], None
+    for value in progress_bar(values, desc=f"critical speed over {'='.join(names)}",
+                              progress=progress):
+        result = critical_speed(_with(vehicle, names, value), **kwargs)
+        rows.append({"value": float(value), **result.to_row()})
+    table = pd.DataFrame(rows, columns=["value", "critical_speed", "frequency", "wavelength",
+                                        "mode", "status"])
+    name, unit, description = _describe(names)
+    table.attrs.update(parameter=name, unit=unit, description=description, vehicle=vehicle.name)
+    if result is not None:
+        table.attrs.update(v_min=result.v_min, v_max=result.v_max)
+    return table
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class StabilityMap:
+    """Stability over a (parameter value x speed) grid (:func:`stability_map`).
+
+    Attributes
+    ----------
+    vehicle : str
+        Name of the vehicle.
+    parameter : str
+        The parameter name (``"k_px=k_py"`` for several set together).
+    unit : str
+        Its unit.
+    description : str
+        What it is (:data:`railss.vehicle.PARAMETER_GROUPS`).
+    values : ndarray
+        Parameter values, shape ``(n_values,)``.
+    speeds : ndarray
+        Forward speeds [m/s], shape ``(n_speeds,)``.
+    max_real : ndarray
+        Largest real part of the poles [1/s], shape ``(n_values, n_speeds)``.
+    min_damping : ndarray
+        Least damping ratio ``-Re(s)/|s|`` of the poles [-], same shape.
+    growth : ndarray
+        Largest ``Re(s) - RTOL |s|`` of the poles that are not neutral [1/s], same
+        shape: > 0 unstable, the test :func:`critical_speed` uses. Its zero level is the
+        stability boundary.
+    """
+
+    vehicle: str
+    parameter: str
+    unit: str
+    description: str
+    values: np.ndarray
+    speeds: np.ndarray
+    max_real: np.ndarray
+    min_damping: np.ndarray
+    growth: np.ndarray
+
+    @property
+    def unstable(self):
+        """Boolean grid: True where a pole is in the right half-plane."""
+        return self.growth > 0
+
+    def to_frame(self):
+        """A long DataFrame: one row per (value, speed)."""
+        value, speed = np.meshgrid(self.values, self.speeds, indexing="ij")
+        return pd.DataFrame({"value": value.ravel(), "speed": speed.ravel(),
+                             "max_real": self.max_real.ravel(),
+                             "min_damping": self.min_damping.ravel(),
+                             "unstable": self.unstable.ravel()})
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.stability_plot.stability_map_plot`; returns its Figure."""
+        from ..stability_plot import stability_map_plot
+
+        return stability_map_plot(self, **kwargs)
+
+
+def stability_map(vehicle, speeds, parameter, values):
+    """Largest real part and least damping ratio over a grid of parameter values and speeds.
+
+    One linear model per value; then every ``A = A_0 + A_1 / v`` of the grid is built by
+    broadcasting and eigen-solved in batched calls of at most :data:`BATCH` matrices (one call
+    for grids up to that size; the limit bounds the memory). docs/model.md "Wheel-rail forces" and
+    "Track input and stability".
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A Vehicle, a preset name or a TOML file path.
+    speeds : array_like of float
+        Forward speeds [m/s], each > 0.
+    parameter : str or tuple of str
+        Numeric parameter name, e.g. ``"gamma"`` [-]; several names are set together.
+    values : array_like of float
+        Parameter values, in the parameter's unit.
+
+    Returns
+    -------
+    StabilityMap
+
+    Examples
+    --------
+    >>> import numpy as np, railss
+    >>> smap = railss.stability_map("seed", np.linspace(10, 120, 50), "gamma",
+    ...                             np.linspace(0.02, 0.4, 40))
+    >>> smap.max_real.shape
+    (40, 50)
+    """
+    vehicle = load_vehicle(vehicle)
+    names = parameter_names(parameter)
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    if values.ndim != 1 or speeds.ndim != 1 or not (values.size and speeds.size):
+        raise ValueError(f"speeds and values must be non-empty one-dimensional arrays, got "
+                         f"shapes {speeds.shape} and {values.shape}")
+    _validate.speeds(speeds)
+    matrices = [linear_model(_with(vehicle, names, value)).state_matrices for value in values]
+    a0 = np.stack([m[0] for m in matrices])
+    a1 = np.stack([m[1] for m in matrices])
+    inv_speed = 1.0 / speeds
+    shape = (len(values), len(speeds))
+    max_real, min_damping, growth = np.empty(shape), np.empty(shape), np.empty(shape)
+    step = max(1, BATCH // len(speeds))
+    for i in range(0, len(values), step):
+        block = slice(i, i + step)
+        poles_ = _dense.eigvals(a0[block, None] + a1[block, None] * inv_speed[:, None, None])
+        max_real[block] = poles_.real.max(axis=-1)
+        min_damping[block] = damping_ratio(poles_).min(axis=-1)
+        growth[block] = max_growth(poles_, origin_floor(a0[block], a1[block], speeds))
+    name, unit, description = _describe(names)
+    return StabilityMap(vehicle.name, name, unit, description, values, speeds, max_real,
+                        min_damping, growth)
+
+
+def _status_text(result):
+    if result.status == "critical":
+        return f"{result.speed:.6g} m/s"
+    if result.status == "stable":
+        return f"stable up to {result.v_max:g} m/s"
+    return f"unstable from {result.v_min:g} m/s"
+
+
+def solve_parameter(vehicle, parameter, critical_speed, bracket=None, tol=1e-3, **kwargs):
+    """The value of a parameter for which the vehicle's critical speed is a given one.
+
+    Brent's method on the parameter, each step a :func:`critical_speed` to ``tol / 10``
+    (docs/model.md "Presets": the seed preset's ``k_px = k_py`` is calibrated this way).
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A Vehicle, a preset name or a TOML file path.
+    parameter : str or tuple of str
+        Parameter name; several names are all set to the same value.
+    critical_speed : float
+        The wanted critical speed [m/s], > 0.
+    bracket : (float, float), optional
+        Values of the parameter (in its unit) between which the critical speed passes the
+        target. Default: a tenth and ten times the vehicle's value (which must then be > 0).
+    tol : float
+        The critical speed at the returned value is within ``tol`` of the target [m/s].
+    **kwargs
+        Passed to :func:`critical_speed` (``v_min``, ``v_max`` [m/s], ``n_grid``); ``v_max``
+        defaults to ``max(2 * critical_speed, 150)``.
+
+    Returns
+    -------
+    float
+        The parameter value.
+
+    Raises
+    ------
+    ValueError
+        When the critical speed does not pass the target between the bracket's ends (the
+        message gives the critical speed at each end); VehicleError for an unknown name.
+
+    Examples
+    --------
+    >>> import railss
+    >>> value = railss.solve_parameter("seed", ("k_px", "k_py"), 61.0, (3e5, 3e6))
+    >>> float(f"{value:.4g}")
+    1189000.0
+    """
+    vehicle = load_vehicle(vehicle)
+    names = parameter_names(parameter)
+    target = float(critical_speed)
+    if not (math.isfinite(target) and target > 0):
+        raise ValueError(f"the wanted critical speed must be > 0 m/s, got "
+                         f"{_validate.show(critical_speed)}")
+    kwargs.setdefault("v_max", max(2 * target, 150.0))
+    name, unit, _ = _describe(names)
+
+    if bracket is None:
+        value = getattr(vehicle, names[0])
+        if value <= 0:
+            raise ValueError(f"{name} is {value:g} [{unit}]: give a bracket of values to "
+                             f"search between")
+        bracket = (value / 10, value * 10)
+
+    def result_at(value):
+        return _critical(_with(vehicle, names, value), tol=tol / 10, **kwargs)
+
+    def miss(result):
+        # Below the range counts as slower than any target, above it as faster.
+        if result.status == "critical":
+            return result.speed - target
+        return -math.inf if result.status == "unstable" else math.inf
+
+    low, high = (float(x) for x in bracket)
+    ends = [result_at(x) for x in (low, high)]
+    if not (miss(ends[0]) * miss(ends[1]) < 0):
+        raise ValueError(
+            f"target out of reach: the critical speed does not pass {target:g} m/s for {name}"
+            f" between {low:g} and {high:g} [{unit}] (critical speed there: "
+            f"{_status_text(ends[0])} and {_status_text(ends[1])}); widen or move the bracket")
+    return optimize.brentq(lambda x: miss(result_at(x)), low, high,
+                           xtol=1e-12 * max(abs(low), abs(high)), rtol=1e-7)
+
+
+def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=False, **kwargs):
+    """Relative change of the critical speed per relative change of each parameter.
+
+    The elasticity ``(p / v_cr) d v_cr / d p`` by central differences: ``(v_cr(p (1 + h)) -
+    v_cr(p (1 - h))) / (2 h v_cr(p))``, ``h = rel_step``. docs/model.md "Track input and
+    stability".
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A Vehicle, a preset name or a TOML file path.
+    parameters : sequence of str, optional
+        Numeric parameter names; default every numeric parameter that is not zero and finite
+        (so the optional elements appear when fitted; ``k_yd = inf``, rigid mountings, does
+        not).
+    rel_step : float
+        Relative step ``h`` [-], ``0 < h < 1``.
+    tol : float
+        Tolerance of each critical speed [m/s]; small, since differences of them are taken.
+    progress : bool or None
+        A progress bar on stderr: True always, False (default) never, None only on a
+        terminal.
+    **kwargs
+        Passed to :func:`critical_speed` (``v_min``, ``v_max`` [m/s], ``n_grid``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``parameter``, ``value`` (its unit), ``unit``, ``description``,
+        ``critical_speed_minus`` and ``critical_speed_plus`` [m/s] (at ``p (1 -+ h)``, NaN
+        when not critical) and ``sensitivity`` [-], sorted by ``|sensitivity|``, largest
+        first. ``attrs`` holds ``vehicle``, ``critical_speed`` [m/s] and ``rel_step``.
+
+    Raises
+    ------
+    ValueError
+        When the vehicle has no critical speed in the range, or a parameter given is zero or
+        infinite.
+    """
+    vehicle = load_vehicle(vehicle)
+    if not (0 < rel_step < 1):
+        raise ValueError(f"rel_step must be between 0 and 1, got {_validate.show(rel_step)}")
+    values = vehicle.parameters()
+    if parameters is None:
+        names = [p for p, value in values.items() if value != 0 and math.isfinite(value)]
+    else:
+        names = list(parameter_names(parameters))
+        zero = [p for p in names if values[p] == 0 or not math.isfinite(values[p])]
+        if zero:
+            raise ValueError(f"parameter(s) {', '.join(zero)} are zero or infinite: a "
+                             "relative change of them is undefined")
+    base = critical_speed(vehicle, tol=tol, **kwargs)
+    if base.status != "critical":
+        raise ValueError(f"vehicle {vehicle.name!r} has no critical speed in the range "
+                         f"({_status_text(base)}): its sensitivity is undefined")
+
+    def speed_at(name, factor):
+        result = critical_speed(vehicle.replace(**{name: values[name] * factor}), tol=tol,
+                                **kwargs)
+        return result.speed if result.status == "critical" else math.nan
+
+    rows = []
+    for name in progress_bar(names, desc="sensitivity", progress=progress):
+        minus, plus = speed_at(name, 1 - rel_step), speed_at(name, 1 + rel_step)
+        rows.append({"parameter": name, "value": values[name], "unit": PARAMETER_UNITS[name],
+                     "description": _DESCRIPTIONS[name], "critical_speed_minus": minus,
+                     "critical_speed_plus": plus,
+                     "sensitivity": (plus - minus) / (2 * rel_step * base.speed)})
+    table = pd.DataFrame(rows)
+    table = table.iloc[np.argsort(-table["sensitivity"].abs().fillna(-1).to_numpy(),
+                                  kind="stable")].reset_index(drop=True)
+    table.attrs.update(vehicle=vehicle.name, critical_speed=base.speed, rel_step=rel_step)
+    return table
+
+
+def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
+    """The linear critical speed with ``gamma`` set to the equivalent conicity at each amplitude.
+
+    The quasi-linear picture of the nonlinear wheelset (docs/contact.md section 6): where the
+    curve dips below the small-amplitude critical speed, a large enough disturbance starts
+    hunting at a lower speed.
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        The vehicle (its other parameters unchanged).
+    conicity : pandas.DataFrame
+        From :func:`railss.equivalent_conicity` (rows with NaN conicity are kept, with NaN
+        speeds).
+    progress : bool or None
+        A progress bar on stderr: True always, False (default) never, None only on a
+        terminal.
+    **kwargs
+        Passed to :func:`railss.critical_speed` (``v_min``, ``v_max``, ``tol``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``amplitude`` [m], ``conicity`` [-], ``critical_speed`` [m/s], ``frequency`` [Hz],
+        ``mode``, ``status``.
+    """
+    vehicle = load_vehicle(vehicle)
+    values = conicity["conicity"].to_numpy(float)
+    finite = np.isfinite(values)
+    sweep = critical_speed_sweep(vehicle, "gamma", values[finite], progress=progress, **kwargs)
+    table = pd.DataFrame({"amplitude": conicity["amplitude"].to_numpy(float),
+                          "conicity": values})
+    for column in ("critical_speed", "frequency", "mode", "status"):
+        full = np.full(values.size, np.nan, dtype=object if column in ("mode", "status")
+                       else float)
+        full[finite] = sweep[column].to_numpy()
+        table[column] = full
+    table.attrs.update(sweep.attrs, units={"amplitude": "m", "conicity": "-",
+                                           "critical_speed": "m/s", "frequency": "Hz"})
+    table.attrs.update({k: conicity.attrs[k] for k in ("wheel", "rail") if k in conicity.attrs})
+    return table
