@@ -24,12 +24,12 @@ import pandas as pd
 from . import _validate
 from ._progress import progress_bar
 from .config import defaults
-from .contact import PARAMETER_Y, contact_geometry, critical_speed_amplitude, equivalent_conicity
+from .contact import PARAMETER_Y, contact_geometry, equivalent_conicity
 from .model import layout_coordinates
 from .response import UnstableWarning, frequency_response, rms_response, ride_index, simulate
 from .response_plot import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
-from .stability import (critical_speed, critical_speed_sweep, growth_rate, modes, pole_locus,
-                        sensitivity, stability_map)
+from .stability import (critical_speed, critical_speed_amplitude, critical_speed_sweep,
+                        growth_rate, modes, pole_locus, sensitivity, stability_map)
 from .track import random_profile, track_psd
 from .vehicle_file import load_vehicle
 
