@@ -606,11 +606,10 @@ def _versions():
 def _summary(results):
     """The headline numbers of data/summary.json."""
     result = results.critical_speed
-    return {"vehicle": results.vehicle.name, "status": result.status, "v_min": result.v_min,
-            "v_max": result.v_max, "critical_speed": result.speed,
+    return {"vehicle": results.vehicle.name, **result.to_row(missing=None),
             "critical_speed_kmh": None if result.speed is None else result.speed * 3.6,
-            "frequency": result.frequency, "wavelength": result.wavelength,
-            "mode": result.mode, "unstable_intervals": [list(i) for i in result.intervals],
+            "v_min": result.v_min, "v_max": result.v_max,
+            "unstable_intervals": [list(i) for i in result.intervals],
             "tol": result.tol, "mode_table_speeds": list(results.mode_speeds),
             "bode_speeds": list(results.bode_speeds),
             "time_speeds": list(results.time_speeds), "ride_index": results.ride_headline,

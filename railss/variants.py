@@ -72,11 +72,7 @@ def _evaluate(vehicle, changes, options, ride_speeds, track):
     except (ValueError, ArithmeticError) as error:  # VehicleError is a ValueError
         row["error"] = str(error)
         return row
-    critical = result.status == "critical"
-    row.update(critical_speed=result.speed if critical else math.nan,
-               frequency=result.frequency if critical else math.nan,
-               wavelength=result.wavelength if critical else math.nan,
-               mode=result.mode, status=result.status)
+    row.update(result.to_row())
     for speed in ride_speeds:
         # No stationary response where the variant is unstable: NaN, not an error.
         if any(start <= speed <= end for start, end in result.intervals):
