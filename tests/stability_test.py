@@ -22,7 +22,9 @@ import pandas as pd
 import pytest
 
 import railss
-from railss.stability import FLOOR, RTOL, _label, _track
+from railss.stability.labels import eigenpair_label, mode_label
+from railss.stability.locus import track
+from railss.stability.spectrum import FLOOR, RTOL
 
 
 @pytest.fixture(scope="module")
@@ -117,19 +119,18 @@ def test_branches_keep_their_eigenvector_where_they_touch():
     vectors = np.empty((len(t), 2, 2))
     vectors[:] = np.column_stack([shape_a, shape_b])
     vectors[swapped] = np.column_stack([shape_b, shape_a])
-    tracked, _ = _track(values, vectors)
+    tracked, _ = track(values, vectors)
     assert np.allclose(tracked[:, 0], a) and np.allclose(tracked[:, 1], b)
     assert not np.allclose(nearest_position_track(values)[:, 0], a), "the test has no teeth"
 
 
 def per_speed_labels(vehicle, branches, speeds):
     """The label of every branch at every speed, from a fresh eigen-solve at each speed."""
-    from railss.stability import _label_of
     model = railss.linear_model(vehicle)
     labels = []
     for v, row in zip(speeds, branches):
         values, vectors = np.linalg.eig(model.state_matrix(v))
-        labels.append([_label_of(model, values, vectors, int(np.argmin(np.abs(values - s))))
+        labels.append([eigenpair_label(model, values, vectors, int(np.argmin(np.abs(values - s))))
                        for s in row])
     return labels
 
@@ -230,7 +231,7 @@ def test_sway_rule(seed, y, phi, expected):
     q = np.zeros(len(model.coordinates), dtype=complex)
     q[0], q[2] = y / math.sqrt(seed.m_c), phi / math.sqrt(seed.I_cx)
     shares = np.diag(model.M) * np.abs(q) ** 2
-    assert _label(model.coordinates, shares / shares.sum(), q, 1j) == expected
+    assert mode_label(model.coordinates, shares / shares.sum(), q, 1j) == expected
 
 
 def test_bogie_phase_rule(seed):
@@ -240,11 +241,11 @@ def test_bogie_phase_rule(seed):
         q = np.zeros(len(names), dtype=complex)
         q[names.index("psi_b1")], q[names.index("psi_b2")] = 1.0, sign * 1.0
         shares = np.diag(model.M) * np.abs(q) ** 2
-        assert _label(names, shares / shares.sum(), q, -0.1 + 60j) == f"bogie yaw, {phase}"
+        assert mode_label(names, shares / shares.sum(), q, -0.1 + 60j) == f"bogie yaw, {phase}"
     q = np.zeros(len(names), dtype=complex)
     q[names.index("psi_b1")] = 1.0
     shares = np.diag(model.M) * np.abs(q) ** 2
-    assert _label(names, shares / shares.sum(), q, -3.0 + 0j) == "leading bogie yaw (aperiodic)"
+    assert mode_label(names, shares / shares.sum(), q, -3.0 + 0j) == "leading bogie yaw (aperiodic)"
 
 
 def test_modes_bad_speed(seed):
@@ -531,7 +532,7 @@ def test_internal_modes_are_labelled_by_the_energy_in_the_series_springs(seed):
         theta = x[i["psi_c"]] - np.array([x[i["psi_b1"]], x[i["psi_b2"]]])
         springs = np.sum(k * np.abs(d * theta - x[2 * n:]) ** 2)  # two elements per bogie
         kinetic = 0.5 * abs(s) ** 2 * np.sum(np.diag(model.M) * np.abs(x[:n]) ** 2)
-        label = railss.stability._label_of(model, values, vectors, int(np.flatnonzero(
+        label = eigenpair_label(model, values, vectors, int(np.flatnonzero(
             values == s)[0]))
         stroke = np.sum(k * np.abs(x[2 * n:]) ** 2)
         assert ("yaw damper" in label) == (springs > kinetic and springs > 1e-6 * stroke)
@@ -561,7 +562,7 @@ def unstable_count(vehicle, v):
 def test_bialternate_product_has_the_pair_sums_as_eigenvalues(n):
     # The defining property of 2A (.) I (Govaerts 2000): eigenvalues lambda_i + lambda_j, i < j.
     from scipy.optimize import linear_sum_assignment
-    from railss._crossings import bialternate
+    from railss.stability.crossings import bialternate
     a = np.random.default_rng(n).standard_normal((n, n))
     values = np.linalg.eigvals(a)
     i, j = np.triu_indices(n, 1)
@@ -645,9 +646,9 @@ def test_newton_agrees_with_bisection_in_few_solves(seed):
 
 def test_a_missed_crossing_is_reported(seed, monkeypatch):
     # The certificate: the unstable counts between crossings must follow from the directions.
-    from railss import _crossings
-    real_candidates = _crossings.candidates
-    monkeypatch.setattr(_crossings, "candidates",
+    from railss.stability import crossings
+    real_candidates = crossings.candidates
+    monkeypatch.setattr(crossings, "candidates",
                         lambda *args: tuple(mu[:-1] for mu in real_candidates(*args)))
     with pytest.warns(RuntimeWarning, match="a crossing may be missing"):
         railss.critical_speed(seed, method="exact")
@@ -656,11 +657,11 @@ def test_a_missed_crossing_is_reported(seed, monkeypatch):
 def test_real_crossing_from_the_determinant_pencil():
     # A(mu) = diag(mu - 1/2, -1, ...): one real pole passes zero at mu = 1/2 (v = 2 m/s); det
     # A is linear in mu, the bialternate pencil has no zero-sum pair in the range.
-    from railss import _crossings
+    from railss.stability import crossings
     a0 = np.diag([-0.5, -1.0, -2.0])
     a1 = np.diag([1.0, 0.0, 0.0])
-    pencil = _crossings.reduce(a0, a1, 0.3)
-    hopf, real = _crossings.candidates(pencil, 0.1, 1.0, lambda mu: 1e-6)
+    pencil = crossings.reduce(a0, a1, 0.3)
+    hopf, real = crossings.candidates(pencil, 0.1, 1.0, lambda mu: 1e-6)
     assert hopf.size == 0 and real == pytest.approx([0.5], rel=1e-12)
 
 
@@ -678,7 +679,7 @@ def test_exact_crossings_for_any_state_count(seed):
     # First-order states (yaw dampers) make n odd or larger: one decoupled stable state,
     # relaxing at 5 1/s, leaves every crossing where it was.
     from types import SimpleNamespace
-    from railss.stability import _exact_crossings
+    from railss.stability.crossings import exact_crossings
     model = railss.linear_model(seed)
     a0, a1, b = model.state_matrices
     big0, big1 = np.zeros((35, 35)), np.zeros((35, 35))
@@ -686,7 +687,21 @@ def test_exact_crossings_for_any_state_count(seed):
     padded = SimpleNamespace(state_matrices=(big0, big1, np.zeros((35, b.shape[1]))),
                              state_matrix=lambda v: big0 + big1 / np.asarray(v)[..., None, None],
                              coordinates=model.coordinates, M=model.M, internal=())
-    rows, _ = _exact_crossings(padded, 1.0, 150.0)
+    rows, _ = exact_crossings(padded, 1.0, 150.0)
     expected = railss.hopf_crossings(seed, 1.0, 150.0)
     assert [row["speed"] for row in rows] == pytest.approx(expected.speed.tolist(), rel=1e-10)
     assert [row["mode"] for row in rows] == expected["mode"].tolist()
+
+
+def test_hopf_crossings_default_range_and_the_result_row(seed):
+    # hopf_crossings reads the range from railss.defaults, as critical_speed does.
+    table = railss.hopf_crossings(seed)
+    assert (table.attrs["v_min"], table.attrs["v_max"]) == (railss.defaults["critical_speed.v_min"],
+                                                            railss.defaults["critical_speed.v_max"])
+    assert table.speed.tolist() == railss.hopf_crossings(seed, 1.0, 150.0).speed.tolist()
+    row = railss.critical_speed(seed).to_row()
+    assert list(row) == ["critical_speed", "frequency", "wavelength", "mode", "status"]
+    assert row["critical_speed"] == pytest.approx(61.0, abs=0.1)
+    stable = railss.critical_speed(seed, v_max=50.0).to_row()
+    assert stable["status"] == "stable" and math.isnan(stable["critical_speed"])
+    assert railss.critical_speed(seed, v_max=50.0).to_row(missing=None)["wavelength"] is None
