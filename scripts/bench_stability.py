@@ -21,8 +21,9 @@ Usage::
    states with random couplings, as Maxwell yaw dampers add them; creep still only in
    ``A_1``), order 703: target < 2 s.
 4. A 100 x 100 speed-conicity ``railss.stability_map`` against the floor, the batched
-   eigenvalues of all 10 000 pre-built matrices. Target within 1.5x. The model cache is
-   cleared before every timed map, so building the 100 models is part of the time.
+   eigenvalues of all 10 000 pre-built matrices. Target within 1.5x. Every timed map is of a
+   vehicle renamed afresh, so that none of its 100 models is in ``railss.linear_model``'s
+   cache: building them is part of the time.
 5. Cases 1 (floor ratio), 2 and 3 for the seed coach with yaw dampers in series with a
    stiffness (``c_yd``, ``k_yd``: two internal stroke states, 36 in all). Same targets
    (the exact crossings of its order-630 bialternate problem: < 2 s).
@@ -38,8 +39,7 @@ import control
 import numpy as np
 
 import railss
-from railss.model import _linear_model
-from railss.stability import _exact_crossings
+from railss.stability.crossings import exact_crossings
 
 
 def best(run, repeat, setup=None):
@@ -91,7 +91,7 @@ def main(argv=None):
     rows.append(("hopf_crossings, 34 states", t_exact, "grid critical speed, 1e-6 m/s",
                  t_critical, t_exact / t_critical, "< 1 s"))
     big = _with_damper_states(model, 4)
-    t_big = best(lambda: _exact_crossings(big, 1.0, 150.0), max(2, repeat // 2))
+    t_big = best(lambda: exact_crossings(big, 1.0, 150.0), max(2, repeat // 2))
     rows.append(("exact crossings, 38 states", t_big, "hopf_crossings, 34 states", t_exact,
                  t_big / t_exact, "< 2 s"))
 
@@ -113,8 +113,14 @@ def main(argv=None):
     a0, a1 = np.stack([m[0] for m in built]), np.stack([m[1] for m in built])
     grid = a0[:, None] + a1[:, None] / map_speeds[:, None, None]
     map_floor = best(lambda: np.linalg.eigvals(grid), max(2, repeat // 2))
-    map_ours = best(lambda: railss.stability_map(vehicle, map_speeds, "gamma", conicities),
-                    max(2, repeat // 2), setup=_linear_model.cache_clear)
+    fresh = [vehicle]
+
+    def rename():  # a vehicle of a new name: none of its models is cached yet
+        fresh[0] = vehicle.replace(name=f"{vehicle.name}-map-{len(fresh)}")
+        fresh.append(None)
+
+    map_ours = best(lambda: railss.stability_map(fresh[0], map_speeds, "gamma", conicities),
+                    max(2, repeat // 2), setup=rename)
     rows.append(("stability map, 100 x 100", map_ours, "floor: batched eigvals", map_floor,
                  map_ours / map_floor, "<= 1.5"))
 
@@ -130,7 +136,7 @@ def main(argv=None):
           f"{damped_result.n_solves:>9d}{'':>8}  <= 12 (issue 8: <= 40)")
     print(f"(critical speed {result.speed:.6f} m/s by the grid, {exact.speed:.6f} m/s exact, "
           f"{result.frequency:.3f} Hz, {result.mode}; {len(exact.crossings)} crossings in "
-          f"1-150 m/s; 38-state pencil: {len(_exact_crossings(big, 1.0, 150.0)[0])} crossings; with "
+          f"1-150 m/s; 38-state pencil: {len(exact_crossings(big, 1.0, 150.0)[0])} crossings; with "
           f"yaw dampers {damped_result.speed:.4f} m/s, {damped_result.mode})")
 
 
