@@ -29,8 +29,8 @@ from .contact.parameters import PARAMETER_Y
 from .model import layout_coordinates
 from .response import (CARBODY_OUTPUTS, WHEELSET_OUTPUTS, UnstableWarning, frequency_response,
                        rms_response, ride_index, simulate)
-from .stability import (critical_speed, critical_speed_sweep, growth_rate, modes, pole_locus,
-                        sensitivity, stability_map)
+from .stability import (critical_speed, critical_speed_amplitude, critical_speed_sweep,
+                        growth_rate, modes, pole_locus, sensitivity, stability_map)
 from .track import random_profile, track_psd
 from .vehicle_file import load_vehicle
 
