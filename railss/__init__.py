@@ -80,7 +80,7 @@ _API = {
 }
 _MODULE_OF = {name: module for module, names in _API.items() for name in names}
 #: Every module of the package, also reachable as ``railss.<module>``.
-_MODULES = tuple(_API) + ("cli",)
+_MODULES = tuple(_API) + ("cli", "_validate", "_files", "_dense", "_progress")
 
 __all__ = list(_MODULE_OF)
 

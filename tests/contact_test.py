@@ -266,7 +266,7 @@ def test_contact_parameters_are_vehicle_keys(s1002):
     assert keys["chi_y"] == pytest.approx(G * info["a"] * info["b"] * info["C22"] / MANCHESTER_Q,
                                           rel=0.02)  # Q / cos(delta) loads the ellipse
     vehicle = railss.load_vehicle("seed")
-    known = {k: v for k, v in keys.items() if k in railss.PARAMETER_UNITS}
+    known = {k: v for k, v in keys.items() if k in railss.vehicle.PARAMETER_UNITS}
     changed = vehicle.replace(**known)
     assert changed.gamma == keys["gamma"] and changed.chi_x == keys["chi_x"]
 
@@ -413,7 +413,7 @@ def test_the_preset_remembers_its_pair_and_a_file_round_trip_re_derives_it(tmp_p
     with pytest.raises(TypeError):
         vehicle.contact_pair["gauge"] = 1.0  # read-only
     written = vehicle.to_dict()
-    assert not set(railss.CONTACT_DERIVED) & (set(written["contact"]) | set(written["wheelset"]))
+    assert not set(railss.vehicle.CONTACT_DERIVED) & (set(written["contact"]) | set(written["wheelset"]))
     assert written["contact"]["wheel"] == "S1002"
     vehicle.to_toml(tmp_path / "m.toml")
     back = railss.load_vehicle(tmp_path / "m.toml")
@@ -426,10 +426,10 @@ def test_the_preset_remembers_its_pair_and_a_file_round_trip_re_derives_it(tmp_p
 
 def test_replace_drops_the_pair_when_the_derived_values_no_longer_come_from_it(tmp_path):
     vehicle = railss.load_vehicle("manchester")
-    for key in railss.CONTACT_DERIVED + ("Q", "r0"):
+    for key in railss.vehicle.CONTACT_DERIVED + ("Q", "r0"):
         changed = vehicle.replace(**{key: getattr(vehicle, key) * 1.1})
         assert not changed.contact_pair, key
-        if key in railss.CONTACT_DERIVED:  # its note of the derivation no longer holds
+        if key in railss.vehicle.CONTACT_DERIVED:  # its note of the derivation no longer holds
             assert key not in changed.notes and "chi_y" in changed.notes or key == "chi_y"
     # other keys leave the pair (they are not inputs of the derivation)
     for key, value in (("name", "other"), ("k_px", 2e7), ("e", 0.753)):

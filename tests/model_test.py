@@ -232,7 +232,7 @@ def test_uniform_track_shift_against_a_fixed_frame(seed):
 
 
 def test_layouts_pick_their_coordinates(seed):
-    assert railss.layout_coordinates("bogie") == (
+    assert railss.model.layout_coordinates("bogie") == (
         "y_b1", "psi_b1", "phi_b1", "y_w1", "psi_w1", "y_w2", "psi_w2")
     wheelset = railss.linear_model(seed.replace(layout="wheelset"))
     assert wheelset.coordinates == ("y_w1", "psi_w1") and wheelset.inputs == ("eta1",)
@@ -567,7 +567,7 @@ def test_linear_model_holds_the_bodies_arrays_themselves(vehicle):
     for name in ("C_r", "K_r", "B_eta"):
         assert np.array_equal(getattr(model, name), getattr(law, name))
         assert not getattr(law, name).flags.writeable
-    assert bodies.coordinates == railss.layout_coordinates(vehicle.layout)
+    assert bodies.coordinates == railss.model.layout_coordinates(vehicle.layout)
     assert body_model(vehicle) is bodies  # cached
 
 
@@ -575,7 +575,7 @@ def test_linear_model_holds_the_bodies_arrays_themselves(vehicle):
                          ids=[i for _, i in BODY_VARIANTS])
 def test_bodies_are_symmetric_and_positive(vehicle):
     """M positive definite; C_s, K_s and the energy over [q, u] positive semi-definite."""
-    bodies = railss.body_model(vehicle)
+    bodies = railss.model.body_model(vehicle)
     assert np.array_equal(bodies.M, np.diag(np.diag(bodies.M))) and np.all(np.diag(bodies.M) > 0)
     energy = np.block([[bodies.K_s, bodies.K_qu], [bodies.K_qu.T, bodies.K_uu]])
     for matrix in (bodies.C_s, bodies.K_s, energy):

@@ -471,7 +471,7 @@ def test_13_every_command_checks_its_outputs_before_computing(tmp_path, capsys, 
     for name in ("contact_geometry", "pole_locus", "track_bode_plot"):
         monkeypatch.setattr(railss.cli, name, computed, raising=False)
     monkeypatch.setattr(railss.contact, "contact_geometry", computed)
-    monkeypatch.setattr(railss.stability, "linear_model", computed)
+    monkeypatch.setattr(railss.model.linear, "load_vehicle", computed)  # every model built
     monkeypatch.chdir(tmp_path)
     code, out, err = run(capsys, *argv)
     assert code == 1 and err.count("\n") == 1 and "error: --" in err, err

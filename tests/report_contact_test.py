@@ -114,7 +114,7 @@ def test_the_contact_section_shows_the_pair_and_its_results(tmp_path, quick):
     pair = pd.read_csv(folder / "data" / "contact_pair.csv").set_index("quantity")["value"]
     assert pair["wheel / rail"] == "S1002 / 60E1" and pair["rail inclination"] == "1:40"
     assert float(pair["track gauge"]) == 1435 and float(pair["flange-back distance"]) == 1360
-    for key in railss.CONTACT_DERIVED:
+    for key in railss.vehicle.CONTACT_DERIVED:
         assert float(pair[key]) == pytest.approx(getattr(results.vehicle, key), rel=1e-9)
     # the text: the amplitude beyond the flange, the lowest critical speed and where
     assert "none at 7 mm" in page
@@ -122,7 +122,7 @@ def test_the_contact_section_shows_the_pair_and_its_results(tmp_path, quick):
     # the parameter table flags every derived key, and only those, as DERIVED
     parameters = pd.read_csv(folder / "data" / "vehicle_parameters.csv").set_index("name")
     derived = set(parameters.index[parameters["flags"].fillna("").str.contains("DERIVED")])
-    assert derived == set(railss.CONTACT_DERIVED)
+    assert derived == set(railss.vehicle.CONTACT_DERIVED)
     assert page.count("<mark>derived</mark> (railss.contact)") == len(derived)
 
 
