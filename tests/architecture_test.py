@@ -7,6 +7,8 @@ its plot module.
 """
 
 import ast
+import importlib
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -180,3 +182,31 @@ def test_the_contact_layer_knows_no_vehicle():
                             check=True).stdout.split()
     assert not {m for m in loaded if m.split(".")[1:2] and m.split(".")[1] in
                 ("vehicle", "vehicle_file", "model", "stability")}, loaded
+
+
+def _readme_api():
+    """``[(name, modules)]`` of README.md's API table: each name of its second column, in
+    backticks, with the modules of its first."""
+    text = (PACKAGE.parent / "README.md").read_text(encoding="utf-8")
+    table = text[text.index("### The API in one screen"):].split("\n\n")
+    rows = next(block for block in table if block.startswith("| module |")).splitlines()[2:]
+    found = []
+    for row in rows:
+        modules, names = row.split("|")[1:3]
+        found += [(name, re.findall(r"`([\w.]+)`", modules))
+                  for name in re.findall(r"`([A-Za-z_]\w*)`", names)]
+    return found
+
+
+def test_the_public_surface_is_the_readme_api_table():
+    import railss
+
+    table = _readme_api()
+    documented = [name for name, _ in table]
+    assert len(documented) == len(set(documented)), "a name stands twice in the README table"
+    assert set(railss.__all__) == set(documented), (
+        f"in railss.__all__ only: {sorted(set(railss.__all__) - set(documented))}; "
+        f"in the README only: {sorted(set(documented) - set(railss.__all__))}")
+    for name, modules in table:  # each one imports, from railss and from its module
+        assert any(hasattr(importlib.import_module(m), name) for m in modules), (name, modules)
+        assert getattr(railss, name) is not None, name
