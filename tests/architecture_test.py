@@ -210,3 +210,32 @@ def test_the_public_surface_is_the_readme_api_table():
     for name, modules in table:  # each one imports, from railss and from its module
         assert any(hasattr(importlib.import_module(m), name) for m in modules), (name, modules)
         assert getattr(railss, name) is not None, name
+
+
+#: The documented internal modules (docs/architecture.md, "utilities") that tests may use.
+INTERNAL_MODULES = ("railss._files", "railss._validate", "railss._dense", "railss._progress")
+
+
+def test_tests_and_scripts_use_no_private_helper():
+    """Tests and benchmarks use the public API or a documented internal module, so a move
+    inside railss breaks neither: no ``from railss.x import _name``, no ``railss.x._name``."""
+    offenders = []
+    for path in sorted(list((PACKAGE.parent / "tests").glob("*.py"))
+                       + list((PACKAGE.parent / "scripts").glob("*.py"))):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("railss"):
+                offenders += [f"{path.name}:{node.lineno} {node.module}.{alias.name}"
+                              for alias in node.names if alias.name.startswith("_")
+                              and f"{node.module}.{alias.name}" not in INTERNAL_MODULES]
+            elif isinstance(node, ast.Attribute) and node.attr.startswith("_") \
+                    and not node.attr.startswith("__"):
+                chain, inner = [node.attr], node.value
+                while isinstance(inner, ast.Attribute):
+                    chain.append(inner.attr)
+                    inner = inner.value
+                if isinstance(inner, ast.Name) and inner.id == "railss":
+                    dotted = ".".join(["railss"] + chain[::-1])
+                    if not dotted.startswith(INTERNAL_MODULES):
+                        offenders.append(f"{path.name}:{node.lineno} {dotted}")
+    assert not offenders, offenders
