@@ -77,12 +77,14 @@ def test_bad_range_is_exit_1(capsys):
     assert code == 1 and "v_min must be finite and > 0" in err
 
 
+@pytest.mark.slow
 def test_usage_error_is_exit_2():
     done = subprocess.run([sys.executable, "-m", "railss.cli", "critical-speed", "--bogus"],
                           capture_output=True, text=True)
     assert done.returncode == 2 and "unrecognized arguments: --bogus" in done.stderr
 
 
+@pytest.mark.slow
 def test_help_lists_the_commands():
     done = subprocess.run([sys.executable, "-m", "railss.cli", "--help"], capture_output=True,
                           text=True)
@@ -185,6 +187,7 @@ def test_ride_unknown_track(capsys):
     assert code == 1 and "did you mean 'fra5'" in err
 
 
+@pytest.mark.slow
 def test_seed_figures_script_runs(tmp_path):
     done = subprocess.run([sys.executable, "scripts/seed_figures.py", "--out-dir",
                            str(tmp_path)], capture_output=True, text=True,

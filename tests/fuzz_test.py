@@ -312,6 +312,7 @@ def test_any_speed_is_poles_or_a_value_error(v):
     (["simulate", "--speed", "150", "--duration", "400", "--dt", "0.002", "--out", "s.csv"], 1),
     (["critical-speed", "--bogus"], 2),
 ])
+@pytest.mark.slow
 def test_a_real_process_shows_no_traceback(argv, code):
     with user_workspace() as folder:
         done = subprocess.run([sys.executable, "-m", "railss.cli", *argv], capture_output=True,

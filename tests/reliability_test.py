@@ -92,6 +92,7 @@ def second(tmp_path_factory):
 
 # -- 1. the report never deletes a user's file ------------------------------------------------
 
+@pytest.mark.slow
 def test_1_user_files_inside_an_earlier_report_survive(second):
     _, folder, page = second
     assert (folder / "data" / "my_analysis.csv").read_text() == "a,b\n1,2\n"
@@ -312,6 +313,7 @@ def test_8_locus_out_must_name_a_file(target, capsys, tmp_path, monkeypatch):
 
 # -- 9. report speeds beyond the range ----------------------------------------------------------
 
+@pytest.mark.slow
 def test_9_stability_at_a_report_speed_is_decided_at_that_speed(second):
     _, folder, page = second
     assert "Unstable at 200 m/s" in page  # the Bode section
@@ -423,6 +425,7 @@ def test_13_stale_staging_folders_are_cleaned_live_ones_kept(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [live.name, "report"]
 
 
+@pytest.mark.slow
 def test_13_a_killed_report_leaves_nothing_the_next_one_keeps(tmp_path):
     from railss import _files
     # The small report: its staging folder lives for all of its drawing, seconds.
@@ -441,6 +444,7 @@ def test_13_a_killed_report_leaves_nothing_the_next_one_keeps(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_13_out_as_a_symlink_to_a_report_updates_the_target(second):
     link, target, _ = second
     assert link.is_symlink() and link.resolve() == target.resolve()
@@ -529,6 +533,7 @@ def test_13_ctrl_c_is_one_line_and_130(capsys, monkeypatch):
     assert code == 130 and err == "railss critical-speed: interrupted\n"
 
 
+@pytest.mark.slow
 def test_13_ctrl_c_of_a_real_process(tmp_path):
     code = ("import sys, railss.cli; print('ready', flush=True); sys.exit(railss.cli.main("
             "['sweep', '--values', '0.02:0.4:100000', '-q']))")

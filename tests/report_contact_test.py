@@ -31,6 +31,7 @@ def manchester():
     return small_study("manchester").run(progress=False)
 
 
+@pytest.mark.slow
 def test_the_studys_contact_part_is_the_apis(manchester):
     vehicle, pair = manchester.vehicle, manchester.vehicle.contact_pair
     geometry = railss.contact_geometry("S1002", "60E1", gauge=1.435, inclination="1:40",

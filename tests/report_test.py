@@ -166,6 +166,7 @@ def write(results, folder, **options):
 
 # -- the one real report: the API's headline, every file there -------------------------------
 
+@pytest.mark.slow
 def test_default_report_shows_the_apis_headline(full):
     folder, page = full
     numbers = summary(folder)
@@ -186,6 +187,7 @@ def ride_index_of(v):
     return railss.ride_index("seed", v, "fra5")
 
 
+@pytest.mark.slow
 def test_default_report_has_every_section_figure_and_file(full):
     folder, page = full
     assert [s["key"] for s in manifest(folder)["sections"]] == [
@@ -539,6 +541,7 @@ def test_the_page_is_rendered_by_the_package_template():
     assert railss.report_html.__name__ == "railss.report_html"
 
 
+@pytest.mark.slow
 def test_the_custom_report_script_runs_as_is(tmp_path, monkeypatch, capsys):
     """scripts/stability_report.py, its API calls then the report (rendering stubbed: the
     report's files are the tests above)."""

@@ -40,6 +40,7 @@ def test_ishigami_indices_within_their_confidence_intervals():
     assert (indices.ST_conf < 0.1).all()  # intervals narrow enough to mean something
 
 
+@pytest.mark.slow
 def test_sobol_indices_of_the_critical_speed():
     """Conicity dominates the critical speed (seed section 5) over a vertical damping."""
     spec = {"gamma": ("uniform", 0.05, 0.3), "c_sz": ("uniform", 1e4, 3e4)}

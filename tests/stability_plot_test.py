@@ -188,6 +188,7 @@ def test_sensitivity_plot(tmp_path):
     saved(fig, tmp_path, "tornado")
 
 
+@pytest.mark.slow
 def test_root_locus_script(tmp_path):
     out = tmp_path / "locus.png"
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "root_locus_vs_speed.py"),

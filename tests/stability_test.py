@@ -146,6 +146,7 @@ def label_swaps(labels):
     return swaps
 
 
+@pytest.mark.slow
 def test_no_label_swap_along_the_seed_locus(seed):
     speeds = np.linspace(1.0, 150.0, 150)
     locus = railss.pole_locus(seed, speeds)

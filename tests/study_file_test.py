@@ -50,6 +50,7 @@ def _spec(tmp_path, text, name="spec.toml"):
     return path
 
 
+@pytest.mark.slow
 def test_a_saltelli_study_file_writes_table_indices_figures_and_summary(tmp_path):
     spec = load_study_spec(_spec(tmp_path, SALTELLI))
     out = tmp_path / "out"
@@ -74,6 +75,7 @@ def test_a_saltelli_study_file_writes_table_indices_figures_and_summary(tmp_path
     assert 'src="figures/sobol_indices.png"' in text and "linear critical speed 61.0" in text
 
 
+@pytest.mark.slow
 def test_a_grid_study_file_with_a_vehicle_file_beside_it(tmp_path, capsys):
     railss.load_vehicle("seed").replace(name="coach").to_toml(tmp_path / "coach.toml")
     spec = _spec(tmp_path, GRID)
@@ -112,6 +114,7 @@ def test_bad_study_files_fail_in_one_line(tmp_path, capsys, text, message):
     assert not (tmp_path / "out").exists()  # nothing started
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_the_finished_chunks_and_resume_computes_the_rest(tmp_path):
     spec = _spec(tmp_path, "chunk_size = 2\n" + SALTELLI.replace("samples = 4", "samples = 8")
                  .replace("ride_speeds = [25.0]", "ride_speeds = []"))

@@ -15,7 +15,7 @@ import railss
 from study_helpers import kill_during_study
 
 distributed = pytest.importorskip("distributed")
-pytestmark = pytest.mark.cluster
+pytestmark = [pytest.mark.cluster, pytest.mark.slow]
 
 DISTRIBUTIONS = {"gamma": ("uniform", 0.05, 0.3), "c_sy": ("uniform", 1e4, 4e4)}
 

@@ -63,6 +63,7 @@ def long_reference(long_design):
     return _in_process(long_design)
 
 
+@pytest.mark.slow
 def test_study_equals_the_api_calls(tmp_path):
     """Each row is critical_speed and ride_index of its variant, on local processes too."""
     vehicle = railss.load_vehicle("seed").replace(name="user", c_sy=3e4)
@@ -194,6 +195,7 @@ railss.parameter_study("seed", design, workers=1, chunk_size=2, out=sys.argv[1])
 """
 
 
+@pytest.mark.slow
 def test_a_killed_study_resumes(tmp_path, long_design, long_reference):
     """SIGKILL to the study's process group mid-run: resume computes only what is missing."""
     out = tmp_path / "study"
@@ -218,6 +220,7 @@ def test_a_killed_study_resumes(tmp_path, long_design, long_reference):
     pd.testing.assert_frame_equal(table, long_reference, check_exact=True)
 
 
+@pytest.mark.slow
 def test_a_local_worker_killed_mid_study_loses_nothing(tmp_path, long_design, long_reference,
                                                        monkeypatch):
     out, pools = tmp_path / "study", []
