@@ -278,7 +278,12 @@ def _cmd_study(args):
     spec = load_study_spec(args.spec)
     client = None
     if args.scheduler:
-        from distributed import Client  # an unreachable scheduler raises OSError: exit 1
+        try:
+            from distributed import Client  # an unreachable scheduler raises OSError: exit 1
+        except ImportError:  # dask is the optional extra "cluster" (pyproject.toml)
+            print("railss study: error: the Dask scheduler needs dask.distributed: "
+                  "pip install 'railss[cluster]'", file=sys.stderr)
+            return 1
         client = Client(args.scheduler, timeout="30s")
     try:
         page = study_report(spec, args.out, executor=client, workers=args.workers,

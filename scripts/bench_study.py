@@ -24,6 +24,7 @@ that keeps a change of load between the cases from deciding a ratio.
 """
 
 import argparse
+import sys
 import logging
 import math
 import time
@@ -56,7 +57,11 @@ def main(argv=None):
         {name: ("uniform", base[name.split("=")[0]] * (1 - s), base[name.split("=")[0]] * (1 + s))
          for name, s in spread.items()}, n, "lhs", seed=0)
 
-    from distributed import Client, LocalCluster
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:  # dask is the optional extra "cluster" (pyproject.toml)
+        sys.exit("bench_study.py times a Dask cluster too, which needs dask.distributed: "
+                 "pip install 'railss[cluster]'")
 
     def single_cost():
         with _dense.single_threaded_blas():

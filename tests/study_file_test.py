@@ -114,6 +114,25 @@ def test_bad_study_files_fail_in_one_line(tmp_path, capsys, text, message):
     assert not (tmp_path / "out").exists()  # nothing started
 
 
+def test_a_scheduler_without_dask_is_one_line_naming_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if dask were not installed
+    out = tmp_path / "out"
+    code = main(["study", str(_spec(tmp_path, SALTELLI)), "--out", str(out), "--scheduler",
+                 "tcp://127.0.0.1:8786"])
+    assert code == 1 and capsys.readouterr().err == (
+        "railss study: error: the Dask scheduler needs dask.distributed: "
+        "pip install 'railss[cluster]'\n")
+    assert not out.exists()
+
+
+def test_a_local_study_needs_no_dask(monkeypatch):
+    for name in ("dask", "distributed"):
+        monkeypatch.setitem(sys.modules, name, None)  # any import of them would fail
+    with ThreadPoolExecutor(1) as pool:
+        table = railss.parameter_study("seed", {"gamma": [0.1]}, pool)
+    assert table.critical_speed.round(1).tolist() == [37.7]
+
+
 @pytest.mark.slow
 def test_ctrl_c_keeps_the_finished_chunks_and_resume_computes_the_rest(tmp_path):
     spec = _spec(tmp_path, "chunk_size = 2\n" + SALTELLI.replace("samples = 4", "samples = 8")
