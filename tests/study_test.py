@@ -7,6 +7,9 @@ frequency grid): the numbers agree with the API whatever the grid, and small gri
 suite fast.
 """
 
+import re
+
+import matplotlib.pyplot
 import numpy as np
 import pandas as pd
 import pytest
@@ -166,6 +169,18 @@ def test_bad_options_are_refused_before_computing(options, match):
         StabilityStudy("no-such-coach")
 
 
+def plotted_context(table):
+    """The baseline critical speed [m/s] and the relative step [-] the sensitivity plot of
+    ``table`` uses: the step from its legend, the baseline from its first bar, which shows
+    ``(critical_speed_minus - base) / base`` in % for the parameter of its tick label."""
+    ax = railss.sensitivity_plot(table).axes[0]
+    step = float(re.fullmatch(r"parameter -(\S+) %", ax.get_legend_handles_labels()[1][0])[1])
+    parameter = ax.get_yticklabels()[0].get_text().split(" (")[0]
+    minus = table.set_index("parameter").loc[parameter, "critical_speed_minus"]
+    matplotlib.pyplot.close(ax.figure)
+    return minus / (1 + ax.patches[0].get_width() / 100), step / 100
+
+
 def test_a_sweep_and_a_sensitivity_read_back_from_csv_plot_as_they_are(studied, tmp_path):
     _, results = studied
     for table, plot in ((results.sweep, railss.critical_speed_sweep_plot),
@@ -177,13 +192,11 @@ def test_a_sweep_and_a_sensitivity_read_back_from_csv_plot_as_they_are(studied, 
         figure = plot(back)
         assert figure.axes[0].get_xlabel() and figure.axes[0].get_title()
     back = pd.read_csv(path)  # the sensitivity: its baseline from the column
-    from railss.stability_plot import _sensitivity_context
-
     base = results.sensitivity["base_critical_speed"].iloc[0]
-    assert _sensitivity_context(back) == pytest.approx((base, 0.01))
-    assert _sensitivity_context(back.drop(columns="base_critical_speed")) == pytest.approx(
+    assert plotted_context(back) == pytest.approx((base, 0.01))
+    assert plotted_context(back.drop(columns="base_critical_speed")) == pytest.approx(
         (base, 0.01), rel=1e-6)  # the baseline follows from the step and the columns
     with pytest.raises(ValueError, match="base_critical_speed"):
-        _sensitivity_context(back.drop(columns=["base_critical_speed", "rel_step"]))
+        railss.sensitivity_plot(back.drop(columns=["base_critical_speed", "rel_step"]))
     figure = railss.critical_speed_sweep_plot(pd.DataFrame(results.sweep.to_dict("list")))
     assert figure.axes[0].get_xlabel() == "effective conicity gamma [-]"  # from the columns
