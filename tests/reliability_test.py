@@ -548,6 +548,7 @@ def test_13_ctrl_c_of_a_real_process(tmp_path):
     assert process.returncode == 130 and err == "railss sweep: interrupted\n"
 
 
+@pytest.mark.slow
 def test_13_frequency_response_and_bode_warn_when_unstable(capsys, tmp_path):
     from railss.response import UnstableWarning
     with pytest.warns(UnstableWarning, match="frequency response at 80 m/s"):

@@ -564,6 +564,7 @@ def test_the_custom_report_script_runs_as_is(tmp_path, monkeypatch, capsys):
     assert results.time_speeds == (45.0,) and results.bode_speeds == (45.0,)
 
 
+@pytest.mark.slow
 def test_progress_on_stderr_only_when_asked_or_a_terminal(tmp_path, monkeypatch, capsys):
     only(monkeypatch, "headline")
     write(canned(), tmp_path / "a", progress=True)
