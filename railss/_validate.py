@@ -13,8 +13,8 @@ import os
 
 import numpy as np
 
-__all__ = ["SPEED_RANGE", "MEMORY_LIMIT", "ROUNDING_LIMIT", "show", "number", "count",
-           "speeds", "speed", "check_size", "memory_limit", "check_conditioning"]
+__all__ = ["SPEED_RANGE", "MEMORY_LIMIT", "ROUNDING_LIMIT", "show", "number", "count", "array",
+           "seed", "speeds", "speed", "check_size", "memory_limit", "check_conditioning"]
 
 #: Speeds the model accepts [m/s]. Below 0.01 m/s the creep damping ``C_r / v`` outgrows
 #: every other term of ``A(v)`` by more than a million and the poles that matter drown in its
@@ -104,6 +104,60 @@ def count(value, name, minimum=1):
     if result < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {show(value)}")
     return result
+
+
+def _has_bool(value):
+    """Whether a list or tuple holds a bool anywhere (numpy turns ``[True, 1.0]`` into floats)."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    return isinstance(value, (list, tuple)) and any(_has_bool(item) for item in value)
+
+
+def array(value, name, unit="", *, finite=True):
+    """``value`` as a float ndarray of real numbers: never bools, strings or complex numbers.
+
+    Parameters
+    ----------
+    value : array_like
+        A number or a (nested) sequence or array of numbers.
+    name : str
+        Its name in the message, e.g. ``"omega"``.
+    unit : str
+        Its unit for the message, e.g. ``"rad/s"``.
+    finite : bool
+        Refuse inf and nan (default), naming the first such value.
+    """
+    unit_text = f" [{unit}]" if unit else ""
+    message = f"{name} must be {'finite ' if finite else ''}real numbers{unit_text}, got "
+    if isinstance(value, (str, bytes)) or _has_bool(value):
+        raise ValueError(message + show(value))
+    try:
+        result = np.asarray(value)
+    except (TypeError, ValueError):
+        raise ValueError(message + show(value)) from None
+    if result.dtype == object:  # huge Python ints, None, mixtures: each must be a number
+        items = [number(item, name, unit, finite=finite) for item in result.ravel()]
+        result = np.array(items, dtype=float).reshape(result.shape)
+    elif result.dtype.kind not in "iuf":
+        raise ValueError(message + show(value))
+    result = result.astype(float)
+    if finite:
+        bad = np.flatnonzero(~np.isfinite(result))
+        if bad.size:
+            raise ValueError(f"{name} must be finite{unit_text}, got "
+                             f"{show(float(result.ravel()[bad[0]]))}")
+    return result
+
+
+def seed(value, name="seed"):
+    """A random seed as numpy takes it (None, an integer >= 0, a Generator ...), never a bool."""
+    if isinstance(value, (bool, np.bool_, str, bytes)) or (
+            isinstance(value, numbers.Real) and not isinstance(value, numbers.Integral)):
+        raise ValueError(f"{name} must be an integer >= 0, a numpy.random.Generator or None, "
+                         f"got {show(value)}")
+    if isinstance(value, numbers.Integral) and value < 0:
+        raise ValueError(f"{name} must be an integer >= 0, got {show(value)}")
+    return value
 
 
 def _range_text():
@@ -263,11 +317,17 @@ def check_samples(x, eta, rows, name, minimum, labels=("distance", "alignment"),
 
 def wavenumber_band(band):
     """``(Omega_low, Omega_high)`` [rad/m] of a wavelength band ``(shortest, longest)`` [m]."""
+    message = f"band must be (shortest, longest) wavelength [m], got {show(band)}"
+    if isinstance(band, (str, bytes)):
+        raise ValueError(message)
     try:
-        shortest, longest = (float(b) for b in band)
+        shortest, longest = band
     except (TypeError, ValueError):
-        raise ValueError(f"band must be (shortest, longest) wavelength [m], got {band!r}"
-                         ) from None
+        raise ValueError(message) from None
+    if any(isinstance(b, (bool, np.bool_)) or not isinstance(b, numbers.Real)
+           for b in (shortest, longest)):
+        raise ValueError(message)
+    shortest, longest = float(shortest), float(longest)
     if not (math.isfinite(longest) and 0 < shortest < longest):
         raise ValueError(f"band must be (shortest, longest) wavelength [m] with "
                          f"0 < shortest < longest, got {band!r}")

@@ -16,6 +16,7 @@ import pandas as pd
 from scipy import stats
 from scipy.stats import qmc
 
+from . import _validate
 from .vehicle import parameter_names
 
 __all__ = ["DISTRIBUTIONS", "METHODS", "factorial_design", "sample_design"]
@@ -76,7 +77,7 @@ def factorial_design(grid):
         raise ValueError("a grid needs at least one parameter")
     values = {}
     for name, items in grid.items():
-        items = np.atleast_1d(np.asarray(items, dtype=float))
+        items = np.atleast_1d(_validate.array(items, f"grid values of {name}"))
         if items.ndim != 1 or not items.size:
             raise ValueError(f"grid values of {name} must be a non-empty list of numbers")
         values[name] = items
@@ -96,8 +97,9 @@ def _distribution(name, spec):
     if kind not in DISTRIBUTIONS:
         raise fail(f"unknown kind {kind!r}")
     try:
-        numbers = [float(x) for x in numbers]
-    except (TypeError, ValueError):
+        numbers = [_validate.number(x, f"distribution of {name}: a parameter", finite=False)
+                   for x in numbers]
+    except ValueError:
         raise fail(f"parameters must be numbers, got {numbers!r}") from None
     if len(numbers) not in ((2,) if kind == "uniform" else (2, 4)):
         raise fail(f"{kind} takes {DISTRIBUTIONS[kind].split(':')[0]}, got {numbers!r}")
@@ -191,9 +193,8 @@ def sample_design(distributions, n, method="sobol", seed=0):
     (8, True)
     """
     checked = distributions_of(distributions)
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise ValueError(f"n must be a positive integer, got {n!r}")
-    n, d = int(n), len(checked)
+    n, d = _validate.count(n, "n", minimum=1), len(checked)
+    seed = _validate.seed(seed)
     if method == "sobol":
         unit = qmc.Sobol(d, scramble=True, seed=seed).random(n)
     elif method == "lhs":

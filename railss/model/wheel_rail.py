@@ -69,7 +69,8 @@ class LinearWheelRail:
             ``-C_r q_dot / v - K_r q + B_eta eta``, shape ``(..., n)``.
         """
         v = _validate.speed(v)
-        q, q_dot, eta = (np.asarray(x, dtype=float) for x in (q, q_dot, eta))
+        q, q_dot, eta = (_validate.array(x, name, unit) for x, name, unit in (
+            (q, "q", "m, rad"), (q_dot, "q_dot", "m/s, rad/s"), (eta, "eta", "m")))
         return -(q_dot @ self.C_r.T) / v - q @ self.K_r.T + eta @ self.B_eta.T
 
 
