@@ -24,6 +24,16 @@ Keys are ``"topic.name"``:
     ``bode_hz`` (lowest [Hz], highest [Hz], count, log-spaced), ``duration`` [s] of each time
     response, ``growth_limit`` [-], ``track`` (class of the random input and ride index),
     ``track_seed``.
+``track.*``
+    The track of :mod:`railss.track` and :mod:`railss.response`: ``band`` (shortest, longest
+    wavelength [m]) of :func:`railss.random_profile`, :meth:`railss.track.TrackPSD.variance`,
+    :func:`railss.rms_response` and :func:`railss.ride_index`; ``length`` [m], the period of
+    a :func:`railss.random_profile`; ``points_per_wavelength``, its default grid step ``dx``
+    as a fraction of the shortest wavelength.
+``simulate.*``
+    The default time step of :func:`railss.simulate` (:func:`railss.response.default_dt`):
+    ``samples_per_wavelength``, samples per period of the shortest track wavelength, and
+    ``pole_step``, the largest step in time constants ``1/|p|`` of the fastest pole.
 ``report.*``
     Presentation: ``dpi`` of the PNG figures, ``n_modes_shown`` (rows per mode table),
     ``n_sensitivity_shown`` (bars of the tornado chart).
@@ -63,6 +73,16 @@ _DEFAULTS = {
     "study.track": "fra5",
     "study.track_seed": 2026,  # reproducible random track of the time responses
 
+    # docs/response.md "PSD convention"
+    "track.band": (1.0, 120.0),
+    "track.length": 5000.0,
+    # dx = shortest / 32: the periodic spline's error below 1e-5 of the RMS
+    "track.points_per_wavelength": 32,
+    # 40 samples per shortest wavelength: the linear input interpolation changes a sine's
+    # amplitude by (w dt)^2 / 12 < 0.2 %; half a time constant of the fastest pole.
+    "simulate.samples_per_wavelength": 40,
+    "simulate.pole_step": 0.5,
+
     "report.dpi": 110,
     "report.n_modes_shown": 8,
     "report.n_sensitivity_shown": 14,
@@ -87,7 +107,9 @@ def set_defaults(topic, **keywords):
     Parameters
     ----------
     topic : str
-        ``"critical_speed"``, ``"study"``, ``"report"`` or ``"cli"``.
+        The part before the dot of a key of :data:`defaults`: ``"critical_speed"``,
+        ``"parameter_study"``, ``"study"``, ``"track"``, ``"simulate"``, ``"report"`` or
+        ``"cli"``.
     **keywords
         New values, by name within the topic (the units of :data:`defaults`).
 

@@ -23,14 +23,15 @@ import pandas as pd
 from scipy import linalg
 
 from . import _dense, _validate
+from .config import defaults
 from .model import linear_model, state_space
 from .stability import growth_rate, poles
-from .track import DEFAULT_BAND, track_psd, wheelset_inputs
+from .track import band_or_default, track_psd, wheelset_inputs
 from .vehicle_file import load_vehicle
 
 __all__ = ["frequency_response", "simulate", "default_dt", "rms_response", "ride_index",
-           "sperling_weight", "sperling_index", "track_delays", "SAMPLES_PER_WAVELENGTH",
-           "POLE_STEP", "UnstableWarning", "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
+           "sperling_weight", "sperling_index", "track_delays", "UnstableWarning",
+           "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
 
 #: The wheelset's responses of the report and the default Bode plot: lateral, yaw, lateral
 #: acceleration of wheelset 1.
@@ -38,10 +39,17 @@ WHEELSET_OUTPUTS = ("y_w1", "psi_w1", "y_w1_ddot")
 #: The carbody's: lateral, yaw, lateral acceleration at its centre.
 CARBODY_OUTPUTS = ("y_c", "psi_c", "y_c_ddot")
 
-#: Default time step: this many samples per period of the shortest track wavelength.
-SAMPLES_PER_WAVELENGTH = 40
-#: Default time step: at most this many time constants ``1/|p|`` of the fastest pole.
-POLE_STEP = 0.5
+# The default time step's choices are railss.config.defaults["simulate.samples_per_wavelength"]
+# and ["simulate.pole_step"]; the old names read them there.
+_MOVED = {"SAMPLES_PER_WAVELENGTH": "simulate.samples_per_wavelength",
+          "POLE_STEP": "simulate.pole_step"}
+
+
+def __getattr__(name):
+    if name in _MOVED:
+        return defaults[_MOVED[name]]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 #: A user's dt is too coarse (warning) beyond these: samples per shortest wavelength, dt |p|.
 _COARSE_SAMPLES, _COARSE_POLE = 10, 2.0
 #: Frequencies solved at once (bounds the memory of the batched solve).
@@ -118,8 +126,8 @@ def _track_inputs(tau):
 
 
 def _check_omega(omega):
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega) & (omega >= 0)):
+    omega = np.atleast_1d(_validate.array(omega, "omega", "rad/s"))
+    if omega.ndim != 1 or omega.size == 0 or not np.all(omega >= 0):
         raise ValueError("omega must be a 1-D array of finite frequencies >= 0 [rad/s]")
     return omega
 
@@ -199,10 +207,11 @@ def _fastest_pole(vehicle, v):
 def default_dt(vehicle, v, profile):
     """A time step for :func:`simulate` [s]: fine for the fastest pole and shortest wavelength.
 
-    ``dt = min(L_min / (SAMPLES_PER_WAVELENGTH v), POLE_STEP / |p|_max)``: 40 samples per
-    period of the shortest wavelength ``L_min`` in the profile (the linear interpolation of
-    the input between samples then changes a sine's amplitude by ``(w dt)^2 / 12 < 0.2 %``),
-    and half a time constant of the fastest pole ``p`` of ``A(v)``.
+    ``dt = min(L_min / (n v), s / |p|_max)`` with ``n = defaults["simulate.samples_per_wavelength"]``
+    and ``s = defaults["simulate.pole_step"]`` (:mod:`railss.config`): by default 40 samples
+    per period of the shortest wavelength ``L_min`` in the profile (the linear interpolation
+    of the input between samples then changes a sine's amplitude by ``(w dt)^2 / 12 < 0.2
+    %``), and half a time constant of the fastest pole ``p`` of ``A(v)``.
 
     Parameters
     ----------
@@ -224,10 +233,13 @@ def default_dt(vehicle, v, profile):
 
 def _default_dt(v, profile, pole):
     """:func:`default_dt` given the fastest pole's ``|p|`` [1/s] (one eigen-solve per call)."""
-    dt = POLE_STEP / pole
+    dt = _validate.number(defaults["simulate.pole_step"], 'defaults["simulate.pole_step"]',
+                          positive=True) / pole
     shortest = getattr(profile, "shortest_wavelength", math.nan)
     if math.isfinite(shortest) and shortest > 0:
-        dt = min(dt, shortest / (SAMPLES_PER_WAVELENGTH * v))
+        samples = _validate.number(defaults["simulate.samples_per_wavelength"],
+                                   'defaults["simulate.samples_per_wavelength"]', positive=True)
+        dt = min(dt, shortest / (samples * v))
     return dt
 
 
@@ -256,8 +268,8 @@ def _initial_state(sys, initial_state):
                 raise ValueError(f"unknown state {name!r}{_validate.suggest(str(name), names)}")
             x0[names.index(name)] = _validate.number(value, f"initial_state[{name!r}]")
         return x0
-    x0 = np.asarray(initial_state, dtype=float)
-    if x0.shape != (n,) or not np.all(np.isfinite(x0)):
+    x0 = _validate.array(initial_state, "initial_state", "m, rad, m/s, rad/s")
+    if x0.shape != (n,):
         raise ValueError(f"initial_state must be {n} finite values (the states [q, q_dot]) or "
                          f"a dict of state names, got shape {x0.shape}")
     return x0
@@ -474,7 +486,7 @@ def _mean_square(vehicle, v, sys, psd, band, combination, weight=None,
     multiplies it.
     """
     psd = track_psd(psd)
-    omega_low, omega_high = _validate.wavenumber_band(band)
+    omega_low, omega_high = _validate.wavenumber_band(band_or_default(band))
     poles = _check_stable(vehicle, v)
     tau = track_delays(vehicle, v)
     omega = _frequency_grid(poles, v * omega_low, v * omega_high)
@@ -486,7 +498,7 @@ def _mean_square(vehicle, v, sys, psd, band, combination, weight=None,
     return np.trapezoid(np.abs(h) ** 2 * spectrum, omega, axis=-1)
 
 
-def rms_response(vehicle, v, psd, outputs=None, band=DEFAULT_BAND):
+def rms_response(vehicle, v, psd, outputs=None, band=None):
     """RMS of outputs for a random track of a given PSD, by integrating ``|H|^2 S``.
 
     ``sigma^2 = integral |H(j w)|^2 S_t(w) dw`` over the band, with ``H`` the track frequency
@@ -506,8 +518,9 @@ def rms_response(vehicle, v, psd, outputs=None, band=DEFAULT_BAND):
         Omega [rad/m], S [m^2/(rad/m)].
     outputs : list of str, optional
         Output names of :func:`railss.state_space` (default all).
-    band : (float, float)
-        Shortest and longest track wavelength [m] (default 1 to 120 m).
+    band : (float, float), optional
+        Shortest and longest track wavelength [m]; default ``defaults["track.band"]``
+        (:mod:`railss.config`; 1 to 120 m).
 
     Returns
     -------
@@ -533,7 +546,7 @@ def sperling_weight(f):
     ``B_h = 0.737 sqrt((1.911 f^2 + (0.25 f^2)^2) / ((1 - 0.277 f^2)^2 + (1.563 f
     - 0.0368 f^3)^2))``.
     """
-    f = np.asarray(f, dtype=float)
+    f = _validate.array(f, "sperling_weight: f", "Hz")
     f2 = f ** 2
     return 0.737 * np.sqrt((1.911 * f2 + (0.25 * f2) ** 2)
                            / ((1 - 0.277 * f2) ** 2 + (1.563 * f - 0.0368 * f * f2) ** 2))
@@ -576,7 +589,8 @@ def sperling_index(f, psd):
     float
         Wz [-].
     """
-    f, psd = np.asarray(f, dtype=float), np.asarray(psd, dtype=float)
+    f = _validate.array(f, "sperling_index: f", "Hz")
+    psd = _validate.array(psd, "sperling_index: psd", "(m/s^2)^2/Hz", finite=False)
     if f.ndim != 1 or f.shape != psd.shape or f.size < 2 or np.any(np.diff(f) <= 0):
         raise ValueError("sperling_index: f must be increasing frequencies [Hz] and psd the "
                          "same number of PSD values [(m/s^2)^2/Hz]")
@@ -601,7 +615,7 @@ def _check_position(value, name, meaning):
     return value
 
 
-def ride_index(vehicle, v, psd, x=0.0, z=0.0, band=DEFAULT_BAND):
+def ride_index(vehicle, v, psd, x=0.0, z=0.0, band=None):
     """Sperling's ride index Wz of the carbody's lateral acceleration (docs/response.md
     "Sperling's ride index").
 
@@ -628,8 +642,9 @@ def ride_index(vehicle, v, psd, x=0.0, z=0.0, band=DEFAULT_BAND):
         Position ahead of the carbody centre [m] (e.g. ``+-l`` over a bogie), finite.
     z : float
         Height above the carbody centre of mass [m] (negative: the floor, usually), finite.
-    band : (float, float)
-        Shortest and longest track wavelength [m] (default 1 to 120 m).
+    band : (float, float), optional
+        Shortest and longest track wavelength [m]; default ``defaults["track.band"]``
+        (:mod:`railss.config`; 1 to 120 m).
 
     Returns
     -------

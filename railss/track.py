@@ -27,17 +27,28 @@ import numpy as np
 from scipy import integrate, interpolate
 
 from . import _files, _validate
+from .config import defaults
 from .model import linear_model
 
 __all__ = ["TrackProfile", "SinusoidalProfile", "SampledProfile", "RandomProfile", "TrackPSD",
            "periodic_profile", "random_profile", "read_profile", "track_psd", "psd_names",
-           "wheelset_inputs", "DEFAULT_BAND", "MIN_POINTS"]
+           "wheelset_inputs", "MIN_POINTS"]
 
-#: Default wavelength band of random profiles and PSD integrals [m] (docs/response.md "PSD
-#: convention").
-DEFAULT_BAND = (1.0, 120.0)
 #: Fewest points a sampled (measured) profile may have.
 MIN_POINTS = 4
+
+
+def __getattr__(name):
+    # DEFAULT_BAND, the band of random profiles and PSD integrals, now lives in
+    # railss.config.defaults["track.band"]; the old name reads it there.
+    if name == "DEFAULT_BAND":
+        return defaults["track.band"]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def band_or_default(band):
+    """``band`` [m], or ``defaults["track.band"]`` when None (shared with railss.response)."""
+    return defaults["track.band"] if band is None else band
 
 
 class TrackProfile:
@@ -53,7 +64,7 @@ class TrackProfile:
     extent = (-math.inf, math.inf)
 
     def __call__(self, x):
-        x = np.asarray(x, dtype=float)
+        x = _validate.array(x, "track profile: distances x", "m")
         low, high = self.extent
         if x.size and (x.min() < low or x.max() > high):
             raise ValueError(
@@ -81,16 +92,13 @@ class SinusoidalProfile(TrackProfile):
     """
 
     def __init__(self, amplitudes, wavelengths, phases=0.0):
-        amplitudes, wavelengths, phases = np.broadcast_arrays(
-            np.atleast_1d(np.asarray(amplitudes, dtype=float)),
-            np.atleast_1d(np.asarray(wavelengths, dtype=float)),
-            np.atleast_1d(np.asarray(phases, dtype=float)))
+        amplitudes, wavelengths, phases = np.broadcast_arrays(*(
+            np.atleast_1d(_validate.array(values, f"sinusoidal profile: {name}", unit))
+            for name, unit, values in (("amplitudes", "m", amplitudes),
+                                       ("wavelengths", "m", wavelengths),
+                                       ("phases", "rad", phases))))
         if amplitudes.ndim != 1 or amplitudes.size == 0:
             raise ValueError("a sinusoidal profile needs a 1-D list of at least one component")
-        for name, values in (("amplitudes", amplitudes), ("wavelengths", wavelengths),
-                             ("phases", phases)):
-            if not np.all(np.isfinite(values)):
-                raise ValueError(f"sinusoidal profile: {name} must be finite, got {values}")
         if np.any(wavelengths <= 0):
             raise ValueError(f"sinusoidal profile: wavelengths must be > 0 m, got {wavelengths}")
         self.amplitudes, self.wavelengths, self.phases = (
@@ -127,6 +135,8 @@ def periodic_profile(eta0, wavelength):
     -------
     SinusoidalProfile
     """
+    eta0 = _validate.number(eta0, "periodic profile: eta0", "m")
+    wavelength = _validate.number(wavelength, "periodic profile: wavelength", "m", positive=True)
     return SinusoidalProfile([eta0], [wavelength])
 
 
@@ -156,13 +166,15 @@ class SampledProfile(TrackProfile):
 
     def __init__(self, x, eta, periodic=False, shortest_wavelength=None, name="samples",
                  _rows=None):
-        x, eta = np.asarray(x, dtype=float), np.asarray(eta, dtype=float)
+        x = _validate.array(x, f"{name}: distances x", "m", finite=False)
+        eta = _validate.array(eta, f"{name}: alignments eta", "m", finite=False)
         rows = _rows if _rows is not None else [f"point {k}" for k in range(x.size)]
         _validate.check_samples(x, eta, rows, name, MIN_POINTS)
         spacing = np.diff(x)
         self.x, self.eta, self.name, self.periodic = x, eta, name, bool(periodic)
         self.shortest_wavelength = float(
-            2 * np.median(spacing) if shortest_wavelength is None else shortest_wavelength)
+            2 * np.median(spacing) if shortest_wavelength is None else _validate.number(
+                shortest_wavelength, f"{name}: shortest_wavelength", "m", positive=True))
         if periodic:
             self.extent = (-math.inf, math.inf)
             self._spline = interpolate.CubicSpline(x, eta, bc_type="periodic")
@@ -238,6 +250,13 @@ class TrackPSD:
     k: float = 1.0
     note: str = ""
 
+    def __post_init__(self):
+        for name, unit, positive in (("A", "m^2 rad/m", False), ("omega_c", "rad/m", True),
+                                     ("omega_r", "rad/m", False), ("k", "-", False)):
+            value = _validate.number(getattr(self, name), f"track PSD {self.name!r}: {name}",
+                                     unit, positive=positive, minimum=None if positive else 0.0)
+            object.__setattr__(self, name, value)
+
     def __call__(self, omega):
         """S(Omega) [m^2/(rad/m)] at spatial wavenumbers ``omega`` [rad/m] (one-sided)."""
         w2 = np.asarray(omega, dtype=float) ** 2
@@ -245,15 +264,16 @@ class TrackPSD:
             return (self.k * self.A * self.omega_c ** 2
                     / ((w2 + self.omega_r ** 2) * (w2 + self.omega_c ** 2)))
 
-    def variance(self, band=DEFAULT_BAND):
+    def variance(self, band=None):
         """Variance of the alignment in a wavelength band [m^2], ``integral S dOmega``.
 
         Parameters
         ----------
-        band : (float, float)
-            Shortest and longest wavelength [m].
+        band : (float, float), optional
+            Shortest and longest wavelength [m]; default ``defaults["track.band"]`` (1 to
+            120 m).
         """
-        low, high = _validate.wavenumber_band(band)
+        low, high = _validate.wavenumber_band(band_or_default(band))
         return integrate.quad(self, low, high, limit=200)[0]
 
 
@@ -322,7 +342,7 @@ class RandomProfile(SampledProfile):
     """
 
 
-def random_profile(psd, length=5000.0, band=DEFAULT_BAND, seed=None, dx=None):
+def random_profile(psd, length=None, band=None, seed=None, dx=None):
     """A random alignment profile with a given one-sided spatial PSD (docs/response.md "PSD
     convention").
 
@@ -334,30 +354,39 @@ def random_profile(psd, length=5000.0, band=DEFAULT_BAND, seed=None, dx=None):
     makes it the trapezoid rule when the band's ends are lines). It is sampled on a grid of
     step ``dx`` by an inverse FFT and repeats with period ``length``; between the grid points a
     periodic cubic spline interpolates it (error below 1e-5 of the RMS with the default
-    ``dx``). Only the phases are random, so one period has the target spectrum exactly.
+    ``dx``). Left out, ``length``, ``band`` and ``dx`` come from :data:`railss.config.defaults`
+    (keys ``track.*``). Only the phases are random, so one period has the target spectrum exactly.
 
     Parameters
     ----------
     psd : str or callable
         A name for :func:`track_psd` or a callable S(Omega) [m^2/(rad/m)], Omega [rad/m].
-    length : float
-        Period of the profile [m], at least the longest wavelength of the band.
-    band : (float, float)
-        Shortest and longest wavelength [m] (default 1 to 120 m).
+    length : float, optional
+        Period of the profile [m], at least the longest wavelength of the band; default
+        ``defaults["track.length"]`` (5000 m).
+    band : (float, float), optional
+        Shortest and longest wavelength [m]; default ``defaults["track.band"]`` (1 to 120 m).
     seed : int or numpy.random.Generator, optional
         For reproducible phases.
     dx : float, optional
-        Grid step [m]; default a 32nd of the shortest wavelength.
+        Grid step [m]; default the shortest wavelength divided by
+        ``defaults["track.points_per_wavelength"]`` (32).
 
     Returns
     -------
     RandomProfile
     """
     psd = track_psd(psd)
+    band = band_or_default(band)
     low, high = _validate.wavenumber_band(band)
     shortest = 2 * np.pi / high
-    dx = shortest / 32 if dx is None else _validate.number(dx, "random profile: dx", "m")
-    length = _validate.number(length, "random profile: length", "m")
+    if dx is None:
+        dx = shortest / _validate.count(defaults["track.points_per_wavelength"],
+                                        'defaults["track.points_per_wavelength"]', minimum=5)
+    dx = _validate.number(dx, "random profile: dx", "m")
+    length = _validate.number(defaults["track.length"] if length is None else length,
+                              "random profile: length", "m")
+    seed = _validate.seed(seed, "random profile: seed")
     if not (math.isfinite(length) and length >= 2 * np.pi / low):
         raise ValueError(f"random profile: length must be at least the longest wavelength "
                          f"{2 * np.pi / low:g} m, got {length!r}")
@@ -426,7 +455,7 @@ def wheelset_inputs(vehicle, profile, v, t, x_start=0.0):
     if not callable(profile):
         raise ValueError(f"profile must be a track profile (a callable eta(x) [m] of "
                          f"distance), got {_validate.show(profile)}")
-    t = np.asarray(t, dtype=float)
+    t = _validate.array(t, "t", "s")
     if t.ndim != 1:
         raise ValueError(f"t must be a 1-D array of times [s], got shape {t.shape}")
     positions = linear_model(vehicle).positions
