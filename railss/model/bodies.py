@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from .. import _validate
 from ..vehicle_file import load_vehicle
 
 __all__ = ["COORDINATES", "Bodies", "body_model", "layout_coordinates"]
@@ -37,7 +38,14 @@ _BODY_COORDINATES = {"c": ("y_c", "psi_c", "phi_c"), "b1": ("y_b1", "psi_b1", "p
 
 
 def layout_coordinates(layout):
-    """The generalised coordinates of a layout, a subsequence of :data:`COORDINATES`."""
+    """The generalised coordinates of a layout, a subsequence of :data:`COORDINATES`.
+
+    ``layout`` is ``"vehicle"``, ``"bogie"`` or ``"wheelset"``; another raises ValueError.
+    """
+    if not isinstance(layout, str) or layout not in _LAYOUT_BODIES:
+        hint = _validate.suggest(layout, list(_LAYOUT_BODIES)) if isinstance(layout, str) else ""
+        raise ValueError(f"unknown layout {layout!r}{hint} (layouts: "
+                         f"{', '.join(_LAYOUT_BODIES)})")
     names = [c for body in _LAYOUT_BODIES[layout] for c in _BODY_COORDINATES[body]]
     names += [f"{c}_w{i}" for i in _LAYOUT_WHEELSETS[layout] for c in ("y", "psi")]
     return tuple(names)
