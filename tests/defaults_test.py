@@ -14,6 +14,7 @@ Three kinds of test, each able to fail:
 import inspect
 import re
 import struct
+import sys
 import types
 
 import matplotlib
@@ -232,11 +233,14 @@ def _defaults_repeating_config():
             continue
         for parameter in parameters:
             check(where, parameter.name, parameter.default)
-    for module in {railss._MODULE_OF[name] for name in railss.__all__} - {"config"}:
-        namespace = vars(getattr(railss, module))
-        for name, value in namespace.items():
+    # the modules of the public names as users import them (railss.stability, not its parts)
+    modules = {sys.modules[".".join(getattr(railss, name).__module__.split(".")[:2])]
+               for name in railss.__all__ if hasattr(getattr(railss, name), "__module__")}
+    modules -= {config}
+    for module in modules:
+        for name, value in vars(module).items():
             if name.isupper() and not name.startswith("_"):
-                check(f"{module}.{name}", None, value)
+                check(f"{module.__name__.removeprefix('railss.')}.{name}", None, value)
     return found
 
 
