@@ -219,24 +219,24 @@ def _cmd_conicity(args):
         r0=_millimetres(args.r0, "r0"))
     # NaN beyond the flange warns: main shows it as one line on stderr
     table = equivalent_conicity(geometry, args.amplitudes / 1000.0)
-    attrs = geometry.attrs
     if args.plot:
         from .contact_plot import equivalent_conicity_plot
         _save(equivalent_conicity_plot(table), args.plot)
     rows = [{"amplitude_mm": a * 1e3, "conicity": c, "conicity_regression": r}
-            for a, c, r in zip(table.amplitude, table.conicity, table.conicity_regression)]
+            for a, c, r in zip(table["amplitude"], table["conicity"],
+                               table["conicity_regression"])]
     if args.json:
-        print(json.dumps({"wheel": attrs["wheel"], "rail": attrs["rail"],
-                          "inclination": attrs["inclination"], "gauge_mm": args.gauge,
+        print(json.dumps({"wheel": geometry.wheel, "rail": geometry.rail,
+                          "inclination": geometry.inclination, "gauge_mm": args.gauge,
                           "flange_back_mm": args.flange_back, "r0_mm": args.r0,
-                          "e0_mm": attrs["e0"] * 1e3, "contact_angle0": attrs["angle0"],
-                          "flange_contact_mm": [v * 1e3 for v in attrs["y_flange"]],
-                          "method": "EN 15302", "table": rows}, indent=2,
+                          "e0_mm": geometry.e0 * 1e3, "contact_angle0": geometry.angle0,
+                          "flange_contact_mm": [v * 1e3 for v in geometry.y_flange],
+                          "method": table.method, "table": rows}, indent=2,
                          default=lambda v: None))
         return 0
-    low, high = (v * 1e3 for v in attrs["y_flange"])
-    print(f"{attrs['wheel']} on {attrs['rail']} at {args.inclination}, gauge {args.gauge:g} mm, "
-          f"flange-back {args.flange_back:g} mm: contact points {2 * attrs['e0'] * 1e3:.1f} mm "
+    low, high = (v * 1e3 for v in geometry.y_flange)
+    print(f"{geometry.wheel} on {geometry.rail} at {args.inclination}, gauge {args.gauge:g} mm, "
+          f"flange-back {args.flange_back:g} mm: contact points {2 * geometry.e0 * 1e3:.1f} mm "
           f"apart, flange contact at y = {low:.2f} / {high:.2f} mm")
     print("amplitude [mm]  conicity (EN 15302)  linear regression")
     for row in rows:

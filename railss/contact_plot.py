@@ -1,12 +1,16 @@
 """Plots of the contact geometry: profiles, rolling-radius difference, conicity, critical speed.
 
-Compute, then plot: every function takes the tables of :mod:`railss.contact` and computes
-nothing a user could not get from it; each takes ``ax=`` (or ``axes=``) and returns its
-matplotlib Figure. docs/contact.md shows what each plot is for.
+Compute, then plot: every function takes the results of :mod:`railss.contact` (or their
+``to_pandas()`` frames read back from CSV: the set-up is in their constant columns) and
+computes nothing a user could not get from them; each takes ``ax=`` and returns its matplotlib
+Figure. docs/contact.md shows what each plot is for.
 """
+
+import math
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 
 from ._plotting import figure_and_axes
 
@@ -17,62 +21,85 @@ MM = 1e3  # mm per m
 KMH = 3.6  # km/h per m/s
 
 
-def _setup(geometry):
-    a = geometry.attrs
-    pair = f"{a.get('wheel', '?')} / {a.get('rail', '?')}"
-    if "inclination" in a and a["inclination"] > 0:
-        pair += f" 1:{1 / a['inclination']:g}"
-    if "gauge" in a:
-        pair += f", gauge {a['gauge'] * MM:g} mm, flange-back {a['flange_back'] * MM:g} mm"
+def _context(result, name):
+    """A result's set-up ``name``: its attribute, or a DataFrame's constant column (a
+    ``to_pandas()`` frame read back from CSV); None when it has neither."""
+    if isinstance(result, pd.DataFrame):
+        if name in result.columns and len(result):
+            value = result[name].iloc[0]
+            return None if isinstance(value, float) and math.isnan(value) else value
+        return None
+    return getattr(result, name, None)
+
+
+def _setup(result):
+    """``S1002 / 60E1 1:40, gauge 1435 mm, flange-back 1360 mm``, as far as it is known."""
+    wheel, rail = _context(result, "wheel"), _context(result, "rail")
+    pair = f"{wheel or '?'} / {rail or '?'}"
+    inclination = _context(result, "inclination")
+    if inclination is not None and inclination > 0:
+        pair += f" 1:{1 / inclination:g}"
+    gauge, flange_back = _context(result, "gauge"), _context(result, "flange_back")
+    if gauge is not None and flange_back is not None:
+        pair += f", gauge {gauge * MM:g} mm, flange-back {flange_back * MM:g} mm"
     return pair
 
 
-def contact_geometry_plot(geometry, axes=None):
+def contact_geometry_plot(geometry, ax=None):
     """Rolling-radius difference, contact angles, roll and contact points over ``y``.
 
     Parameters
     ----------
-    geometry : ContactGeometry
-        From :func:`railss.contact_geometry`.
-    axes : sequence of 3 matplotlib Axes, optional
+    geometry : ContactGeometry or pandas.DataFrame
+        From :func:`railss.contact_geometry`, or its ``to_pandas()`` frame (e.g. read back
+        from CSV).
+    ax : sequence of 3 matplotlib Axes, optional
+        The three panels (top to bottom); a single Axes draws only the rolling-radius
+        difference. Default: a new figure of three panels.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    if axes is None:
+    if ax is None:
         fig, axes = plt.subplots(3, 1, figsize=(8.0, 9.0), sharex=True, layout="constrained")
     else:
+        axes = list(np.ravel(np.asarray(ax, dtype=object)))
+        if len(axes) not in (1, 3):
+            raise ValueError(f"contact_geometry_plot draws 3 panels: give one Axes or 3, got "
+                             f"{len(axes)}")
         fig = axes[0].figure
     y = geometry["y"].to_numpy() * MM
-    ax = axes[0]
-    ax.plot(y, geometry["delta_r"] * MM, color="C0", label=r"$\Delta r = r_L - r_R$")
+    delta_r = geometry["delta_r"].to_numpy() * MM
+    panel = axes[0]
+    panel.plot(y, delta_r, color="C0", label=r"$\Delta r = r_L - r_R$")
     two = geometry["two_point"].to_numpy(bool)
     if two.any():
-        ax.plot(y[two], geometry["delta_r"][two] * MM, "x", color="C3",
-                label="two-point contact")
+        panel.plot(y[two], delta_r[two], "x", color="C3", label="two-point contact")
     flange = geometry["flange"].to_numpy(bool)
     if flange.any():
-        ax.plot(y[flange], geometry["delta_r"][flange] * MM, ".", color="0.4", markersize=3,
-                label="flange contact")
-    ax.set_ylabel("rolling-radius difference [mm]")
-    ax.legend(fontsize=9)
-    ax.set_title(_setup(geometry))
-    ax = axes[1]
-    ax.plot(y, np.degrees(geometry["angle_left"]), label="left contact angle")
-    ax.plot(y, np.degrees(geometry["angle_right"]), label="right contact angle")
-    ax.plot(y, np.degrees(geometry["roll"]) * 10, "--", color="0.3",
-            label="wheelset roll x 10")
-    ax.set_ylabel("angle [deg]")
-    ax.legend(fontsize=9)
-    ax = axes[2]
-    ax.plot(y, geometry["wheel_left"] * MM, label="on the left wheel (from its taping line)")
-    ax.plot(y, geometry["rail_left"] * MM, label="on the left rail (from its centre line)")
-    ax.set_ylabel("contact position [mm]\n(+ towards the field side)")
-    ax.set_xlabel("lateral wheelset displacement y [mm] (to the left)")
-    ax.legend(fontsize=9)
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
+        panel.plot(y[flange], delta_r[flange], ".", color="0.4", markersize=3,
+                   label="flange contact")
+    panel.set_ylabel("rolling-radius difference [mm]")
+    panel.legend(fontsize=9)
+    panel.set_title(_setup(geometry))
+    if len(axes) == 3:
+        panel = axes[1]
+        panel.plot(y, np.degrees(geometry["angle_left"]), label="left contact angle")
+        panel.plot(y, np.degrees(geometry["angle_right"]), label="right contact angle")
+        panel.plot(y, np.degrees(geometry["roll"]) * 10, "--", color="0.3",
+                   label="wheelset roll x 10")
+        panel.set_ylabel("angle [deg]")
+        panel.legend(fontsize=9)
+        panel = axes[2]
+        panel.plot(y, geometry["wheel_left"] * MM,
+                   label="on the left wheel (from its taping line)")
+        panel.plot(y, geometry["rail_left"] * MM, label="on the left rail (from its centre line)")
+        panel.set_ylabel("contact position [mm]\n(+ towards the field side)")
+        panel.legend(fontsize=9)
+    axes[-1].set_xlabel("lateral wheelset displacement y [mm] (to the left)")
+    for panel in axes:
+        panel.grid(True, alpha=0.3)
     return fig
 
 
@@ -81,8 +108,9 @@ def equivalent_conicity_plot(conicity, ax=None):
 
     Parameters
     ----------
-    conicity : pandas.DataFrame
-        From :func:`railss.equivalent_conicity`.
+    conicity : EquivalentConicity or pandas.DataFrame
+        From :func:`railss.equivalent_conicity`, or its ``to_pandas()`` frame (e.g. read back
+        from CSV).
     ax : matplotlib.axes.Axes, optional
 
     Returns
@@ -97,7 +125,7 @@ def equivalent_conicity_plot(conicity, ax=None):
     ax.set_xlabel("wheelset lateral amplitude [mm]")
     ax.set_ylabel(r"equivalent conicity $\tan\gamma_e$ [-]")
     title = "equivalent conicity"
-    if "wheel" in conicity.attrs:
+    if _context(conicity, "wheel") is not None:
         title += f": {_setup(conicity)}"
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
@@ -151,7 +179,9 @@ def profile_plot(*profiles, ax=None):
 
     Parameters
     ----------
-    *profiles : Profile
+    *profiles : Profile or pandas.DataFrame
+        Profiles (:func:`railss.wheel_profile`, :func:`railss.rail_profile`), or their
+        ``to_pandas()`` frames (e.g. read back from CSV).
     ax : matplotlib.axes.Axes, optional
 
     Returns
@@ -160,7 +190,9 @@ def profile_plot(*profiles, ax=None):
     """
     fig, ax = figure_and_axes(ax, (8.0, 4.0))
     for profile in profiles:
-        ax.plot(profile.y * MM, profile.z * MM, label=f"{profile.name} ({profile.kind})")
+        points = profile if isinstance(profile, pd.DataFrame) else profile.to_pandas()
+        ax.plot(points["y"].to_numpy() * MM, points["z"].to_numpy() * MM,
+                label=f"{_context(points, 'name')} ({_context(points, 'kind')})")
     ax.set_xlabel("lateral position [mm] (+ towards the field side)")
     ax.set_ylabel("height [mm]")
     ax.set_aspect("equal")

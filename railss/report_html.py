@@ -434,8 +434,8 @@ def _contact(results):
     return _Section("contact", "Contact from the wheel and rail profiles", [
         _Text("contact", {
             "wheel": pair["wheel"], "rail": pair["rail"], "derived": CONTACT_DERIVED,
-            "amplitude": pair["amplitude"], "y_flange": geometry.attrs["y_flange"],
-            "e0": geometry.attrs["e0"], "low": conicity["amplitude"].iloc[0],
+            "amplitude": pair["amplitude"], "y_flange": geometry.y_flange,
+            "e0": geometry.e0, "low": conicity["amplitude"].iloc[0],
             "high": conicity["amplitude"].iloc[-1], "n": len(conicity),
             "missing": [float(a) for a in missing], "gamma": vehicle.gamma,
             "critical": critical.speed if critical.status == "critical" else None,
@@ -448,11 +448,11 @@ def _contact(results):
                 "rolling-radius difference (top), contact angles and roll (middle), contact "
                 "positions (bottom).", contact_plot.contact_geometry_plot(geometry),
                 ("contact_geometry",)),
-        _Data("contact_geometry", geometry),
+        _Data("contact_geometry", geometry.to_pandas()),
         _Figure("equivalent_conicity", "Equivalent conicity versus wheelset amplitude (EN "
                 "15302 integration and linear regression).",
                 contact_plot.equivalent_conicity_plot(conicity), ("equivalent_conicity",)),
-        _Data("equivalent_conicity", conicity),
+        _Data("equivalent_conicity", conicity.to_pandas()),
         _Figure("critical_speed_vs_amplitude", "Linear critical speed at the equivalent "
                 "conicity of each amplitude, like a bifurcation diagram.",
                 contact_plot.critical_speed_amplitude_plot(speeds, v_linear=critical.speed),

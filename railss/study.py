@@ -24,7 +24,8 @@ import pandas as pd
 from . import _validate
 from ._progress import progress_bar
 from .config import defaults
-from .contact import contact_geometry, equivalent_conicity
+from .contact import (ContactGeometry, EquivalentConicity, contact_geometry,
+                      equivalent_conicity)
 from .contact.parameters import PARAMETER_Y
 from .model import layout_coordinates
 from .response import (CARBODY_OUTPUTS, WHEELSET_OUTPUTS, UnstableWarning, frequency_response,
@@ -157,12 +158,12 @@ class StabilityResults:
     contact_geometry : ContactGeometry or None
         When the vehicle has a :attr:`railss.Vehicle.contact_pair`: :func:`railss.contact_geometry`
         of that pair with the vehicle's ``r0``, over lateral displacements ``y`` [m] from -12 to
-        12 mm (the table its contact keys were derived from); lengths [m], angles [rad].
+        12 mm (the geometry its contact keys were derived from); lengths [m], angles [rad].
         None otherwise.
-    contact_conicity : pandas.DataFrame or None
+    contact_conicity : EquivalentConicity or None
         :func:`railss.equivalent_conicity` of that geometry at ``study.contact_amplitudes``:
-        ``amplitude`` [m], ``conicity`` and ``conicity_regression`` [-], ``centre`` [m],
-        ``wavelength`` [m]; NaN beyond the flange or the table. None without a pair.
+        columns ``amplitude`` [m], ``conicity`` and ``conicity_regression`` [-], ``centre``
+        [m], ``wavelength`` [m]; NaN beyond the flange or the table. None without a pair.
     contact_critical_speed : pandas.DataFrame or None
         :func:`railss.critical_speed_amplitude` on that conicity over the study's speed range:
         ``amplitude`` [m], ``conicity`` [-], ``critical_speed`` [m/s], ``frequency`` [Hz],
@@ -185,8 +186,8 @@ class StabilityResults:
     speed_labels: dict
     growth_rate: dict
     elapsed: float = math.nan
-    contact_geometry: pd.DataFrame | None = None
-    contact_conicity: pd.DataFrame | None = None
+    contact_geometry: ContactGeometry | None = None
+    contact_conicity: EquivalentConicity | None = None
     contact_critical_speed: pd.DataFrame | None = None
 
     @property

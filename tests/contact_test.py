@@ -47,12 +47,12 @@ def cone_on_knife(taper, r0_right=None):
 @pytest.mark.parametrize("taper", [1 / 40, 1 / 20])
 def test_cone_on_knife_edge_rails_gives_the_closed_form_delta_r(taper):
     geometry = cone_on_knife(taper)
-    e = geometry.attrs["e0"]
-    low, high = geometry.attrs["y_flange"]
+    e = geometry.e0
+    low, high = geometry.y_flange
     assert 0.025 < high < 0.035 and -0.035 < low < -0.025, \
         f"the cone's flange (32 mm inside its taping line) not reached: {low}, {high}"
-    tread = (geometry.y > low + 1e-3) & (geometry.y < high - 1e-3)  # clear of the flange knee
-    y, dr = geometry.y[tread], geometry.delta_r[tread]
+    tread = (geometry["y"] > low + 1e-3) & (geometry["y"] < high - 1e-3)  # clear of the flange knee
+    y, dr = geometry["y"][tread], geometry["delta_r"][tread]
     # Rolling on the cone shifts each contact by r0 * roll, roll = delta_r / (2 e): the exact
     # linear result is Wickens' delta_r = 2 lambda y e / (e - r0 lambda); 2 lambda y is its
     # leading order, off by the factor r0 lambda / e.
@@ -65,27 +65,27 @@ def test_cone_on_knife_edge_rails_gives_the_closed_form_delta_r(taper):
                                atol=1.2 * 2 * taper * 0.04 * R0 * taper / e,
                                err_msg="delta_r is not 2 lambda y to order r0 lambda / e")
     # roll and contact angles: delta_L - delta_R = 2 roll, roll = delta_r / (2 e)
-    np.testing.assert_allclose(geometry.roll[tread], dr / (2 * e), rtol=1e-3, atol=1e-8)
-    np.testing.assert_allclose(geometry.angle_difference[tread], 2 * geometry.roll[tread],
+    np.testing.assert_allclose(geometry["roll"][tread], dr / (2 * e), rtol=1e-3, atol=1e-8)
+    np.testing.assert_allclose(geometry["angle_difference"][tread], 2 * geometry["roll"][tread],
                                rtol=1e-3, atol=1e-7)
 
 
 @pytest.mark.parametrize("taper", [1 / 40, 1 / 20])
 def test_cone_equivalent_conicity_is_its_taper_below_the_flange(taper):
     geometry = cone_on_knife(taper)
-    e = geometry.attrs["e0"]
+    e = geometry.e0
     amplitudes = np.array([0.5e-3, 2e-3, 5e-3, 10e-3, 20e-3])
     table = railss.equivalent_conicity(geometry, amplitudes)
     expected = taper * e / (e - (R0 + KNIFE_CROWN) * taper)  # Wickens; lambda to order r0 lambda / e
-    np.testing.assert_allclose(table.conicity, expected, rtol=2e-3)
-    np.testing.assert_allclose(table.conicity, taper, rtol=1.5 * R0 * taper / e)
-    np.testing.assert_allclose(table.conicity_regression, expected, rtol=2e-3)
+    np.testing.assert_allclose(table["conicity"], expected, rtol=2e-3)
+    np.testing.assert_allclose(table["conicity"], taper, rtol=1.5 * R0 * taper / e)
+    np.testing.assert_allclose(table["conicity_regression"], expected, rtol=2e-3)
     # Klingel's wavelength 2 pi sqrt(e r0 / lambda)
-    np.testing.assert_allclose(table.wavelength, 2 * np.pi * np.sqrt(e * R0 / expected),
+    np.testing.assert_allclose(table["wavelength"], 2 * np.pi * np.sqrt(e * R0 / expected),
                                rtol=2e-3)
     with pytest.warns(UserWarning, match="flange"):
         beyond = railss.equivalent_conicity(geometry, [0.035])
-    assert np.isnan(beyond.conicity[0]), "an amplitude onto the flange must give NaN"
+    assert np.isnan(beyond["conicity"][0]), "an amplitude onto the flange must give NaN"
 
 
 def test_cone_gravitational_stiffnesses_are_the_textbook_ones():
@@ -93,10 +93,10 @@ def test_cone_gravitational_stiffnesses_are_the_textbook_ones():
     # lateral W lambda / e (restoring), yaw -W lambda e (destabilising).
     taper, Q = 1 / 20, 50e3
     geometry = cone_on_knife(taper)
-    e = geometry.attrs["e0"]
+    e = geometry.e0
     conicity = railss.equivalent_conicity(geometry, [2e-3])
     c_g, c_gpsi, _ = gravitational_stiffness(geometry, conicity, Q, 2e-3)
-    lam = conicity.conicity[0]
+    lam = conicity["conicity"][0]
     assert lam == pytest.approx(taper * e / (e - (R0 + KNIFE_CROWN) * taper), rel=2e-3)
     assert c_g == pytest.approx(2 * Q * lam / e, rel=5e-3)
     assert c_gpsi == pytest.approx(-2 * Q * math.atan(taper) * e, rel=1e-3)
@@ -131,7 +131,7 @@ def test_en15302_reference_conicities_within_their_tolerance(case):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = railss.equivalent_conicity((table[:, 0], table[:, 1]), amplitude * 1e-3)
-    got = result.conicity.to_numpy()
+    got = result["conicity"].to_numpy()
     reached = np.isfinite(got)
     assert reached.sum() >= 40, f"{case}: only {reached.sum()} amplitudes inside the table"
     assert np.all(got[reached] <= upper[reached] + 1e-9) and \
@@ -148,13 +148,13 @@ def test_en15302_reference_conicities_within_their_tolerance(case):
 
 # -- the S1002 / 60E1 pair: symmetry and asymmetry -------------------------------------------
 def test_symmetric_profiles_give_an_odd_delta_r(s1002):
-    flipped = s1002.iloc[::-1].reset_index(drop=True)
-    np.testing.assert_allclose(s1002.y, -flipped.y, atol=1e-15)
-    np.testing.assert_allclose(s1002.delta_r, -flipped.delta_r, atol=1e-9)
-    np.testing.assert_allclose(s1002.roll, -flipped.roll, atol=1e-9)
-    np.testing.assert_allclose(s1002.angle_left, flipped.angle_right, atol=1e-7)
-    assert s1002.delta_r.is_monotonic_increasing, "delta_r must rise with y up to the flange"
-    low, high = s1002.attrs["y_flange"]
+    flipped = s1002.table.iloc[::-1].reset_index(drop=True)
+    np.testing.assert_allclose(s1002["y"], -flipped["y"], atol=1e-15)
+    np.testing.assert_allclose(s1002["delta_r"], -flipped["delta_r"], atol=1e-9)
+    np.testing.assert_allclose(s1002["roll"], -flipped["roll"], atol=1e-9)
+    np.testing.assert_allclose(s1002["angle_left"], flipped["angle_right"], atol=1e-7)
+    assert s1002["delta_r"].is_monotonic_increasing, "delta_r must rise with y up to the flange"
+    low, high = s1002.y_flange
     assert high == pytest.approx(-low) and 0.004 < high < 0.009
 
 
@@ -165,8 +165,8 @@ def test_mirrored_pairs_give_the_mirrored_table():
                                   r0_right=0.459)
     two = railss.contact_geometry("cone 1:40", "60E1", y=y, wheel_right="S1002", r0=0.459,
                                   r0_right=R0)
-    np.testing.assert_allclose(two.delta_r, -one.delta_r.to_numpy()[::-1], atol=1e-9)
-    assert abs(one.delta_r.iloc[y.size // 2]) > 5e-4, "unequal radii must offset delta_r(0)"
+    np.testing.assert_allclose(two["delta_r"], -one["delta_r"].to_numpy()[::-1], atol=1e-9)
+    assert abs(one["delta_r"].iloc[y.size // 2]) > 5e-4, "unequal radii must offset delta_r(0)"
 
 
 def test_unequal_diameters_on_a_cone_offset_delta_r_and_the_centre():
@@ -174,24 +174,24 @@ def test_unequal_diameters_on_a_cone_offset_delta_r_and_the_centre():
     # y = -d / (2 lambda): the kinematic oscillation is centred there (EN 15302's E5-E8)
     taper, d = 1 / 40, 2e-4
     geometry = cone_on_knife(taper, r0_right=R0 - d)
-    e = geometry.attrs["e0"]
-    tread = geometry.y.abs() < 0.02
-    expected = (d + 2 * taper * geometry.y[tread]) * e / (e - (R0 + KNIFE_CROWN) * taper)
-    np.testing.assert_allclose(geometry.delta_r[tread], expected, atol=1e-6)
+    e = geometry.e0
+    tread = geometry["y"].abs() < 0.02
+    expected = (d + 2 * taper * geometry["y"][tread]) * e / (e - (R0 + KNIFE_CROWN) * taper)
+    np.testing.assert_allclose(geometry["delta_r"][tread], expected, atol=1e-6)
     table = railss.equivalent_conicity(geometry, [1e-3, 5e-3])
-    np.testing.assert_allclose(table.centre, -d / (2 * taper), atol=2e-5)
-    np.testing.assert_allclose(table.conicity, taper * e / (e - (R0 + KNIFE_CROWN) * taper),
+    np.testing.assert_allclose(table["centre"], -d / (2 * taper), atol=2e-5)
+    np.testing.assert_allclose(table["conicity"], taper * e / (e - (R0 + KNIFE_CROWN) * taper),
                                rtol=2e-3)
 
 
 def test_unequal_diameters_shift_the_oscillation_centre(s1002):
-    y = s1002.y.to_numpy()
+    y = s1002["y"].to_numpy()
     smaller = railss.contact_geometry("S1002", "60E1", y=y, r0_right=R0 - 0.001)
-    assert smaller.delta_r.iloc[y.size // 2] > 0.001, "the larger left wheel, and more"
+    assert smaller["delta_r"].iloc[y.size // 2] > 0.001, "the larger left wheel, and more"
     table = railss.equivalent_conicity(smaller, [1e-3, 2e-3])
-    assert np.all(table.centre < 0), "a larger left wheel centres the wheelset to the right"
+    assert np.all(table["centre"] < 0), "a larger left wheel centres the wheelset to the right"
     symmetric = railss.equivalent_conicity(s1002, [1e-3, 2e-3])
-    assert np.all(symmetric.centre.abs() < 1e-9)
+    assert np.all(symmetric["centre"].abs() < 1e-9)
 
 
 # -- Hertz and Kalker -------------------------------------------------------------------------
@@ -295,8 +295,9 @@ def test_a_vehicle_file_may_name_its_profiles(tmp_path):
 
 
 def test_critical_speed_versus_amplitude_uses_the_conicity_of_each_amplitude():
-    table = railss.equivalent_conicity(cone_on_knife(1 / 40), [1e-3, 5e-3])
-    table.loc[1, "conicity"] = 0.1  # a second, different conicity
+    # a frame of the conicity's columns will do (here with a second, different conicity)
+    table = railss.equivalent_conicity(cone_on_knife(1 / 40), [1e-3, 5e-3]).to_pandas()
+    table.loc[1, "conicity"] = 0.1
     result = railss.critical_speed_amplitude("seed", table)
     for gamma, speed in zip(result.conicity, result.critical_speed):
         direct = railss.critical_speed(railss.load_vehicle("seed").replace(gamma=gamma))
@@ -309,11 +310,110 @@ def test_critical_speed_versus_amplitude_uses_the_conicity_of_each_amplitude():
 
 def test_plots_have_labels(s1002):
     figure = s1002.plot()
+    assert isinstance(figure, matplotlib.figure.Figure)
     assert len(figure.axes) == 3 and "[mm]" in figure.axes[0].get_ylabel()
+    assert figure.axes[0].get_title() == ("S1002 / 60E1 1:40, gauge 1435 mm, flange-back "
+                                          "1360 mm")
+    assert all(ax.get_ylabel() for ax in figure.axes) and figure.axes[2].get_xlabel()
     table = railss.equivalent_conicity(s1002, [2e-3, 4e-3])
-    figure = railss.equivalent_conicity_plot(table)
+    figure = table.plot()
+    assert isinstance(figure, matplotlib.figure.Figure)
     assert "amplitude [mm]" in figure.axes[0].get_xlabel()
+    assert "conicity" in figure.axes[0].get_ylabel() and "S1002 / 60E1" in \
+        figure.axes[0].get_title()
     assert len(figure.axes[0].get_legend().get_texts()) == 2
+    figure = railss.wheel_profile("S1002").plot()
+    assert isinstance(figure, matplotlib.figure.Figure)
+    assert figure.axes[0].get_xlabel() and figure.axes[0].get_ylabel() == "height [mm]"
+    assert [t.get_text() for t in figure.axes[0].get_legend().get_texts()] == [
+        "S1002 (wheel)"]
+
+
+def test_the_geometry_plot_takes_ax(s1002):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1)
+    assert s1002.plot(ax=axes) is fig
+    assert all(ax.lines for ax in axes) and axes[2].get_xlabel()
+    fig, ax = plt.subplots()
+    assert railss.contact_geometry_plot(s1002, ax=ax) is fig  # one Axes: delta_r alone
+    assert len(ax.lines) >= 1 and "rolling-radius" in ax.get_ylabel() and ax.get_xlabel()
+    with pytest.raises(ValueError, match="3 panels"):
+        railss.contact_geometry_plot(s1002, ax=axes[:2])
+    plt.close("all")
+
+
+def test_each_result_stands_alone_as_a_frame(s1002):
+    frame = s1002.to_pandas()
+    assert not frame.attrs and len(frame) == len(s1002)
+    assert list(frame.columns[:len(s1002.table.columns)]) == list(s1002.table.columns)
+    assert frame["wheel"].eq("S1002").all() and frame["rail"].eq("60E1").all()
+    assert frame["wheel_profile_right"].eq("S1002").all()
+    assert frame["gauge"].eq(1.435).all() and frame["inclination"].eq(1 / 40).all()
+    assert frame["e0"].eq(s1002.e0).all() and frame["r0"].eq(R0).all()
+    assert (frame["y_flange_low"].iloc[0], frame["y_flange_high"].iloc[0]) == s1002.y_flange
+    # the contact positions keep their columns (not overwritten by the profile names)
+    np.testing.assert_array_equal(frame["wheel_right"], s1002["wheel_right"])
+    frame.loc[0, "delta_r"] = 1.0  # a new frame: the result is unchanged
+    assert s1002["delta_r"].iloc[0] != 1.0
+    conicity = railss.equivalent_conicity(s1002, [2e-3, 4e-3])
+    frame = conicity.to_pandas()
+    assert not frame.attrs and len(frame) == len(conicity) == 2
+    assert frame["wheel"].eq("S1002").all() and frame["flange_back"].eq(1.360).all()
+    assert conicity.method == "EN 15302" and conicity.y_range == s1002.y_flange
+    tabulated = railss.equivalent_conicity((s1002["y"], s1002["delta_r"]), [2e-3])
+    assert tabulated.wheel is None and "wheel" not in tabulated.to_pandas().columns
+    profile = railss.wheel_profile("S1002").to_pandas()
+    assert list(profile.columns) == ["y", "z", "name", "kind", "inner_face"]
+    assert profile["inner_face"].eq(-0.070).all() and not profile.attrs
+    assert "inner_face" not in railss.rail_profile("60E1").to_pandas().columns
+    with pytest.raises(TypeError, match="ContactGeometry"):
+        railss.contact_parameters(Q=MANCHESTER_Q, geometry=s1002.to_pandas())
+
+
+def drawn(figure):
+    """What a figure shows: per axes its title, labels, legend texts and line data."""
+    out = []
+    for ax in figure.axes:
+        legend = ax.get_legend()
+        out.append((ax.get_title(), ax.get_xlabel(), ax.get_ylabel(),
+                    [t.get_text() for t in legend.get_texts()] if legend else [],
+                    [np.asarray(line.get_xydata(), dtype=float) for line in ax.lines]))
+    return out
+
+
+def assert_same_drawing(one, two):
+    for a, b in zip(drawn(one), drawn(two), strict=True):
+        assert a[:4] == b[:4]
+        for x, y in zip(a[4], b[4], strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_a_csv_round_trip_plots_and_computes_as_the_result(s1002, tmp_path):
+    import pandas as pd
+
+    def back(frame):  # profile names as text: pandas reads "60E1" as the number 600
+        frame.to_csv(tmp_path / "result.csv", index=False)
+        names = {"wheel", "rail", "wheel_profile_right", "rail_profile_right", "name"}
+        return pd.read_csv(tmp_path / "result.csv",
+                           dtype=dict.fromkeys(names & set(frame.columns), str))
+
+    geometry = back(s1002.to_pandas())
+    assert_same_drawing(s1002.plot(), railss.contact_geometry_plot(geometry))
+    # the conicity of the frame read back is the result's, its flange limits and wavelength too
+    amplitudes = [2e-3, 4e-3, 6e-3, 8e-3]
+    with pytest.warns(UserWarning):
+        direct = railss.equivalent_conicity(s1002, amplitudes)
+    with pytest.warns(UserWarning):
+        again = railss.equivalent_conicity(geometry, amplitudes)
+    pd.testing.assert_frame_equal(again.to_pandas(), direct.to_pandas())
+    assert again.y_range == direct.y_range
+    assert_same_drawing(direct.plot(), railss.equivalent_conicity_plot(back(direct.to_pandas())))
+    wheel = railss.wheel_profile("S1002")
+    assert_same_drawing(wheel.plot(), railss.profile_plot(back(wheel.to_pandas())))
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
 
 
 # -- bad input ---------------------------------------------------------------------------------
@@ -346,7 +446,7 @@ def test_cli_conicity_json(capsys, s1002):
     assert [row["amplitude_mm"] for row in out["table"]] == [2.0, 3.0]
     # the CLI's finer default grid (0.02 mm) against the fixture's 0.1 mm
     direct = railss.equivalent_conicity(s1002, [3e-3])
-    assert out["table"][1]["conicity"] == pytest.approx(direct.conicity[0], rel=1e-2)
+    assert out["table"][1]["conicity"] == pytest.approx(direct["conicity"][0], rel=1e-2)
 
 
 def _write(path, lines):
@@ -382,7 +482,7 @@ def test_a_csv_profile_gives_the_built_in_geometry(tmp_path):
     y = np.round(np.arange(-0.004, 0.004 + 1e-9, 1e-3), 10)
     one = railss.contact_geometry(built, "60E1", y=y)
     two = railss.contact_geometry(measured, "60E1", y=y)
-    np.testing.assert_allclose(two.delta_r, one.delta_r, atol=2e-6)
+    np.testing.assert_allclose(two["delta_r"], one["delta_r"], atol=2e-6)
 
 
 def test_unknown_profile_names_suggest_the_closest():
@@ -401,7 +501,7 @@ def test_rail_heads_have_their_nominal_width(name, width):
     assert rail.height(0.0) == pytest.approx(0.0, abs=1e-12)
     assert rail.second_derivative(0.0) == pytest.approx(-1 / 0.300, rel=1e-3)  # the R300 crown
     geometry = railss.contact_geometry("S1002", rail, y=np.array([-0.003, 0.0, 0.003]))
-    assert geometry.delta_r.iloc[2] > 0 > geometry.delta_r.iloc[0]
+    assert geometry["delta_r"].iloc[2] > 0 > geometry["delta_r"].iloc[0]
 
 
 # -- a vehicle file's wheel/rail pair: kept on the Vehicle, written back --------------------

@@ -36,10 +36,10 @@ def test_the_studys_contact_part_is_the_apis(manchester):
     geometry = railss.contact_geometry("S1002", "60E1", gauge=1.435, inclination="1:40",
                                        flange_back=1.360, r0=vehicle.r0,
                                        y=np.round(np.arange(-0.012, 0.012 + 1e-9, 1e-4), 10))
-    pd.testing.assert_frame_equal(manchester.contact_geometry, geometry)
+    pd.testing.assert_frame_equal(manchester.contact_geometry.to_pandas(), geometry.to_pandas())
     with pytest.warns(UserWarning, match="7 mm"):
         conicity = railss.equivalent_conicity(geometry, AMPLITUDES)
-    pd.testing.assert_frame_equal(manchester.contact_conicity, conicity)
+    pd.testing.assert_frame_equal(manchester.contact_conicity.to_pandas(), conicity.to_pandas())
     speeds = railss.critical_speed_amplitude(vehicle, conicity, v_min=20.0, v_max=150.0)
     pd.testing.assert_frame_equal(manchester.contact_critical_speed, speeds)
     # the vehicle's gamma is the conicity at its pair's amplitude, so that row's critical
@@ -108,9 +108,14 @@ def test_the_contact_section_shows_the_pair_and_its_results(tmp_path, quick):
     conicity = pd.read_csv(folder / "data" / "equivalent_conicity.csv")
     np.testing.assert_allclose(conicity["conicity"], results.contact_conicity["conicity"],
                                rtol=1e-9)
-    geometry = pd.read_csv(folder / "data" / "contact_geometry.csv")
+    geometry = pd.read_csv(folder / "data" / "contact_geometry.csv", dtype={"rail": str})
     np.testing.assert_allclose(geometry["delta_r"], results.contact_geometry["delta_r"],
                                rtol=1e-9, atol=1e-15)
+    # the set-up travels with the tables: the CSVs stand alone
+    assert set(geometry["rail"]) == {"60E1"} and set(geometry["gauge"]) == {1.435}
+    assert geometry["y_flange_high"].iloc[0] == pytest.approx(
+        results.contact_geometry.y_flange[1], rel=1e-9)
+    assert set(conicity["wheel"]) == {"S1002"}
     pair = pd.read_csv(folder / "data" / "contact_pair.csv").set_index("quantity")["value"]
     assert pair["wheel / rail"] == "S1002 / 60E1" and pair["rail inclination"] == "1:40"
     assert float(pair["track gauge"]) == 1435 and float(pair["flange-back distance"]) == 1360

@@ -10,10 +10,10 @@ One module per job, each importing only those listed before it:
 - :mod:`.profiles`: :func:`wheel_profile`, :func:`rail_profile` (S1002, 60E1, 54E1, cones, a
   knife edge), :func:`read_profile_csv` (section 1);
 - :mod:`.geometry`: :func:`contact_geometry`, rigid contact at the minimum vertical gap over a
-  grid of lateral displacements, with two-point detection (a :class:`ContactGeometry` table,
+  grid of lateral displacements, with two-point detection (a :class:`ContactGeometry`,
   section 2);
 - :mod:`.conicity`: :func:`equivalent_conicity`, EN 15302's integration and its
-  linear-regression method (section 3);
+  linear-regression method (an :class:`EquivalentConicity`, section 3);
 - :mod:`.creep`: :func:`hertz_ellipse`, :func:`kalker_coefficients`, :func:`creep_coefficients`
   (section 4);
 - :mod:`.parameters`: :func:`contact_parameters`, the vehicle keys for
@@ -30,11 +30,11 @@ from .pair import PAIR_DEFAULTS
 from .profiles import (Profile, parse_inclination, profile_names, rail_profile,
                        read_profile_csv, wheel_profile)
 from .geometry import ContactGeometry, contact_geometry
-from .conicity import equivalent_conicity
+from .conicity import EquivalentConicity, equivalent_conicity
 from .creep import creep_coefficients, hertz_ellipse, kalker_coefficients
 from .parameters import contact_parameters
 
-__all__ = ["Profile", "ContactGeometry", "wheel_profile", "rail_profile", "read_profile_csv",
+__all__ = ["Profile", "ContactGeometry", "EquivalentConicity", "wheel_profile", "rail_profile", "read_profile_csv",
            "profile_names", "parse_inclination", "contact_geometry", "equivalent_conicity",
            "hertz_ellipse", "kalker_coefficients", "creep_coefficients", "contact_parameters",
            "PAIR_DEFAULTS"]

@@ -1,11 +1,13 @@
 """Equivalent conicity after EN 15302: the integration method and the linear regression.
 
 docs/contact.md section 3. :func:`equivalent_conicity` takes a :func:`contact_geometry`
-table or a tabulated ``(y, delta_r)`` pair.
+result or a tabulated ``(y, delta_r)`` pair; its result is an :class:`EquivalentConicity`.
 """
 
+import dataclasses
 import functools
 import math
+import typing
 import warnings
 
 import numpy as np
@@ -14,16 +16,96 @@ from scipy import special
 
 from .. import _validate
 from .checks import number_array
+from .geometry import ContactGeometry
 
-__all__ = ["equivalent_conicity"]
+__all__ = ["EquivalentConicity", "equivalent_conicity", "PAIR_CONTEXT"]
+
+#: The wheel/rail pair's set-up an :class:`EquivalentConicity` of a contact geometry keeps,
+#: and writes as constant columns in :meth:`EquivalentConicity.to_pandas`.
+PAIR_CONTEXT = ("wheel", "rail", "gauge", "inclination", "flange_back", "r0")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class EquivalentConicity:
+    """The equivalent conicity of :func:`equivalent_conicity`, one row per amplitude.
+
+    Not a DataFrame: ``conicity["conicity"]`` (a column of :attr:`table`) and
+    ``len(conicity)`` (its rows) work, anything else DataFrame-like goes through
+    :attr:`table` or :meth:`to_pandas`.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        Columns ``amplitude`` [m], ``conicity`` [-] (EN 15302 integration),
+        ``conicity_regression`` [-], ``centre`` [m] and, from a contact geometry,
+        ``wavelength`` [m] (units in :attr:`units`).
+    y_range : (float, float)
+        The lateral displacements [m] the oscillation may span: the table's, without flange
+        contact.
+    method : str
+        ``"EN 15302"``.
+    wheel, rail : str or None
+        The profiles' names (None for a tabulated ``(y, delta_r)``; likewise below).
+    gauge : float or None
+        Track gauge [m].
+    inclination : float or None
+        Rail inclination, a tangent [-].
+    flange_back : float or None
+        Flange-back distance [m].
+    r0 : float or None
+        Rolling radius of the left wheel at its taping line [m].
+    """
+
+    table: pd.DataFrame = dataclasses.field(repr=False)
+    y_range: tuple
+    method: str = "EN 15302"
+    wheel: str | None = None
+    rail: str | None = None
+    gauge: float | None = None
+    inclination: float | None = None
+    flange_back: float | None = None
+    r0: float | None = None
+
+    units: typing.ClassVar[dict] = {"amplitude": "m", "conicity": "-",
+                                    "conicity_regression": "-", "centre": "m",
+                                    "wavelength": "m"}
+
+    def __getitem__(self, column):
+        return self.table[column]
+
+    def __len__(self):
+        return len(self.table)
+
+    def to_pandas(self):
+        """A new DataFrame: the table's columns, then the pair's set-up (:data:`PAIR_CONTEXT`,
+        when known) as constant columns, so that a CSV of it stands alone. (Read the profile
+        names back as text: ``pandas.read_csv(path, dtype={"rail": str})``.)"""
+        return self.table.assign(**{name: getattr(self, name) for name in PAIR_CONTEXT
+                                    if getattr(self, name) is not None})
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.contact_plot.equivalent_conicity_plot`; returns its Figure."""
+        from ..contact_plot import equivalent_conicity_plot  # the one upward import: plotting
+
+        return equivalent_conicity_plot(self, **kwargs)
+
+
+def _column_value(frame, name, default=None):
+    """A constant column's value (a context column of a CSV), else ``default``."""
+    return frame[name].iloc[0] if name in frame.columns and len(frame) else default
 
 
 def _geometry_arrays(geometry):
-    """(y, delta_r, flange limits, e0, r0) from a ContactGeometry or a (y, delta_r) pair."""
+    """(y, delta_r, flange limits, e0, r0) from a ContactGeometry, a DataFrame of its
+    :meth:`~ContactGeometry.to_pandas` (e.g. read back from CSV) or a (y, delta_r) pair."""
+    if isinstance(geometry, ContactGeometry):
+        y, dr = geometry["y"].to_numpy(float), geometry["delta_r"].to_numpy(float)
+        return y, dr, geometry.y_flange, geometry.e0, geometry.r0
     if isinstance(geometry, pd.DataFrame):
         y, dr = geometry["y"].to_numpy(float), geometry["delta_r"].to_numpy(float)
-        limits = geometry.attrs.get("y_flange", (-math.inf, math.inf))
-        return y, dr, limits, geometry.attrs.get("e0"), geometry.attrs.get("r0")
+        limits = (float(_column_value(geometry, "y_flange_low", -math.inf)),
+                  float(_column_value(geometry, "y_flange_high", math.inf)))
+        return y, dr, limits, _column_value(geometry, "e0"), _column_value(geometry, "r0")
     try:
         y, dr = (number_array(a, "y, delta_r", "m").ravel() for a in geometry)
     except (TypeError, ValueError):
@@ -70,9 +152,10 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
 
     Parameters
     ----------
-    geometry : ContactGeometry or (array_like, array_like)
-        A :func:`contact_geometry` table, or ``(y, delta_r)`` [m] (e.g. a standard's
-        tabulated function), ``y`` increasing; linear between points.
+    geometry : ContactGeometry or pandas.DataFrame or (array_like, array_like)
+        A :func:`contact_geometry` result (or its :meth:`~ContactGeometry.to_pandas` frame,
+        e.g. read back from CSV), or ``(y, delta_r)`` [m] (e.g. a standard's tabulated
+        function), ``y`` increasing; linear between points.
     amplitudes : array_like
         Lateral amplitudes of the wheelset [m] (half the peak-to-peak excursion).
     n_nodes : int
@@ -80,11 +163,12 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
 
     Returns
     -------
-    pandas.DataFrame
-        Columns ``amplitude`` [m], ``conicity`` (EN 15302 integration) [-],
-        ``conicity_regression`` [-], ``centre`` (the oscillation's centre ``y_c``) [m] and,
-        for a contact_geometry table, ``wavelength`` (Klingel, with its ``e0`` and ``r0``)
-        [m]. NaN, with a warning, where the oscillation reaches beyond the table or onto the
+    EquivalentConicity
+        The pair's set-up as attributes (from a contact geometry); its
+        :attr:`~EquivalentConicity.table` has the columns ``amplitude`` [m], ``conicity``
+        (EN 15302 integration) [-], ``conicity_regression`` [-], ``centre`` (the
+        oscillation's centre ``y_c``) [m] and, for a contact geometry, ``wavelength``
+        (Klingel, with its ``e0`` and ``r0``) [m]. NaN, with a warning, where the oscillation reaches beyond the table or onto the
         flange, or ``delta_r`` does not restore the wheelset.
     """
     y, dr, (flange_lo, flange_hi), e0, r0 = _geometry_arrays(geometry)
@@ -141,12 +225,9 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
                           "conicity_regression": regression, "centre": c})
     if e0 is not None and r0 is not None:
         table["wavelength"] = np.where(valid, wavelength_unit * math.sqrt(e0 * r0), np.nan)
-    table.attrs.update(units={"amplitude": "m", "conicity": "-", "conicity_regression": "-",
-                              "centre": "m", "wavelength": "m"}, method="EN 15302",
-                       range=(low, high))
-    if isinstance(geometry, pd.DataFrame):
-        table.attrs.update({k: geometry.attrs[k] for k in
-                            ("wheel", "rail", "gauge", "inclination", "flange_back", "r0")
-                            if k in geometry.attrs})
-    return table
-
+    context = {}
+    if isinstance(geometry, ContactGeometry):
+        context = {name: getattr(geometry, name) for name in PAIR_CONTEXT}
+    elif isinstance(geometry, pd.DataFrame):
+        context = {name: _column_value(geometry, name) for name in PAIR_CONTEXT}
+    return EquivalentConicity(table, y_range=(low, high), **context)

@@ -203,9 +203,8 @@ def creep_coefficients(Q, A, B, E=PAIR_DEFAULTS["E"], nu=PAIR_DEFAULTS["nu"]):
 
 def curvature_sums(geometry, row, side):
     """Hertz curvature sums A, B [1/m] at one contact (docs/contact.md section 4)."""
-    wheel = wheel_profile(geometry.attrs["wheel"] if side == "left" else
-                          geometry.attrs["wheel_right"])
-    rail = rail_profile(geometry.attrs["rail"] if side == "left" else geometry.attrs["rail_right"])
+    wheel = wheel_profile(geometry.wheel if side == "left" else geometry.wheel_right)
+    rail = rail_profile(geometry.rail if side == "left" else geometry.rail_right)
     s, u = row[f"wheel_{side}"], row[f"rail_{side}"]
     radius, angle = row[f"r_{side}"], row[f"angle_{side}"]
     # profile curvatures, positive where the surface is convex towards the other body

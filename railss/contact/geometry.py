@@ -2,10 +2,12 @@
 
 :func:`contact_geometry` rolls and lowers the wheelset at each lateral displacement until both
 wheels touch their rails at the minimum vertical gap (EN 15302's rigid contact), and detects
-two-point contact; the result is a :class:`ContactGeometry` table.
+two-point contact; the result is a :class:`ContactGeometry`, the table and its set-up.
 """
 
+import dataclasses
 import math
+import typing
 
 import numpy as np
 import pandas as pd
@@ -15,7 +17,8 @@ from .checks import number_array
 from .pair import PAIR_DEFAULTS
 from .profiles import parse_inclination, rail_profile, wheel_profile
 
-__all__ = ["ContactGeometry", "contact_geometry", "GAUGE_DEPTH", "FLANGE_ANGLE"]
+__all__ = ["ContactGeometry", "contact_geometry", "GAUGE_DEPTH", "FLANGE_ANGLE", "UNITS",
+           "CONTEXT"]
 
 #: Coarse and fine sampling of the wheel in the contact search [m], and the fine window.
 COARSE, FINE, WINDOW = 5e-4, 2e-5, 6e-4
@@ -27,21 +30,91 @@ GAUGE_DEPTH = 0.014
 FLANGE_ANGLE = math.radians(45.0)
 
 
-class ContactGeometry(pd.DataFrame):
-    """The contact geometry table of :func:`contact_geometry`, one row per lateral position.
+#: Units of the :class:`ContactGeometry` table's columns (``two_point``, ``flange``: flags).
+UNITS = {"y": "m", "delta_r": "m", "r_left": "m", "r_right": "m", "wheel_left": "m",
+         "wheel_right": "m", "rail_left": "m", "rail_right": "m", "contact_left": "m",
+         "contact_right": "m", "angle_left": "rad", "angle_right": "rad",
+         "angle_difference": "rad", "roll": "rad", "second_gap": "m"}
 
-    A pandas DataFrame (columns in :func:`contact_geometry`); ``attrs`` holds the set-up
-    (profiles, gauge, inclination, flange-back, radii, ``e0`` and ``y_flange``). ``.plot()``
-    draws it (:func:`railss.contact_plot.contact_geometry_plot`); slices are plain DataFrames.
+#: The set-up that :meth:`ContactGeometry.to_pandas` writes as constant columns: column ->
+#: attribute (the right-hand profiles' columns are named apart from the table's
+#: ``wheel_right``/``rail_right``, the contact positions; ``y_flange`` is two columns).
+CONTEXT = {"wheel": "wheel", "rail": "rail", "wheel_profile_right": "wheel_right",
+           "rail_profile_right": "rail_right", "gauge": "gauge", "inclination": "inclination",
+           "flange_back": "flange_back", "r0": "r0", "r0_right": "r0_right", "e0": "e0",
+           "angle0": "angle0"}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ContactGeometry:
+    """The rigid contact of :func:`contact_geometry`: a table over ``y`` and its set-up.
+
+    Not a DataFrame: ``geometry["delta_r"]`` (a column of :attr:`table`) and
+    ``len(geometry)`` (its rows) work, anything else DataFrame-like goes through
+    :attr:`table` or :meth:`to_pandas`.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row per lateral wheelset displacement; columns in :func:`contact_geometry`,
+        units in :data:`UNITS`.
+    wheel, rail : str
+        Names of the left wheel and rail profiles.
+    wheel_right, rail_right : str
+        Names of the right-hand profiles (the left ones unless given).
+    gauge : float
+        Track gauge [m].
+    inclination : float
+        Rail inclination, a tangent [-].
+    flange_back : float
+        Flange-back distance [m].
+    r0, r0_right : float
+        Rolling radii at the taping lines, left and right [m].
+    e0 : float
+        Half the lateral distance between the two contacts of the centred wheelset [m].
+    angle0 : float
+        Mean contact angle of the centred wheelset [rad].
+    y_flange : (float, float)
+        The displacements [m] nearest to the centre where flange contact begins, to the right
+        (negative) and to the left (positive); -inf / inf where the table never reaches it.
     """
 
-    @property
-    def _constructor(self):
-        return pd.DataFrame
+    table: pd.DataFrame = dataclasses.field(repr=False)
+    wheel: str
+    rail: str
+    wheel_right: str
+    rail_right: str
+    gauge: float
+    inclination: float
+    flange_back: float
+    r0: float
+    r0_right: float
+    e0: float
+    angle0: float
+    y_flange: tuple
 
-    def plot(self, *args, **kwargs):  # noqa: D102 - documented on the class
+    units: typing.ClassVar[dict] = UNITS
+
+    def __getitem__(self, column):
+        return self.table[column]
+
+    def __len__(self):
+        return len(self.table)
+
+    def to_pandas(self):
+        """A new DataFrame: the table's columns, then the set-up as constant columns
+        (:data:`CONTEXT`, then ``y_flange_low`` and ``y_flange_high`` [m]), so that a CSV
+        of it stands alone. (Read the profile names back as text:
+        ``pandas.read_csv(path, dtype={"rail": str})``; "60E1" would be the number 600.)"""
+        low, high = self.y_flange
+        values = {column: getattr(self, name) for column, name in CONTEXT.items()}
+        return self.table.assign(**values, y_flange_low=low, y_flange_high=high)
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.contact_plot.contact_geometry_plot`; returns its Figure."""
         from ..contact_plot import contact_geometry_plot  # the one upward import: plotting
-        return contact_geometry_plot(self, *args, **kwargs)
+
+        return contact_geometry_plot(self, **kwargs)
 
 
 def _check_length(value, name, low, high, unit_hint):
@@ -245,7 +318,8 @@ def contact_geometry(wheel, rail, gauge=PAIR_DEFAULTS["gauge"],
     Returns
     -------
     ContactGeometry
-        Columns: ``y`` [m]; ``delta_r`` = ``r_left - r_right`` [m]; ``r_left``, ``r_right``
+        The set-up as attributes (``e0``, ``y_flange``, ...); its :attr:`~ContactGeometry.table`
+        has the columns ``y`` [m]; ``delta_r`` = ``r_left - r_right`` [m]; ``r_left``, ``r_right``
         [m]; ``wheel_left``, ``wheel_right`` (contact on each wheel profile, its own ``y``)
         [m]; ``rail_left``, ``rail_right`` (on each rail profile) [m]; ``contact_left``,
         ``contact_right`` (lateral track position of the contact, both positive outwards)
@@ -296,7 +370,7 @@ def contact_geometry(wheel, rail, gauge=PAIR_DEFAULTS["gauge"],
                           flange=side.on_flange(s, angle), edge=side.at_edge(s, u))
     L, R = rows["left"], rows["right"]
     second = np.minimum(L["second"], R["second"])
-    table = ContactGeometry({
+    table = pd.DataFrame({
         "y": y, "delta_r": L["r"] - R["r"], "r_left": L["r"], "r_right": R["r"],
         "wheel_left": L["s"], "wheel_right": R["s"], "rail_left": L["u"], "rail_right": R["u"],
         "contact_left": L["yt"], "contact_right": R["yt"],
@@ -305,17 +379,12 @@ def contact_geometry(wheel, rail, gauge=PAIR_DEFAULTS["gauge"],
         "second_gap": second, "two_point": second < two_point_tol,
         "flange": L["flange"] | R["flange"] | L["edge"] | R["edge"]})
     flange_y = table.y[table.flange]
-    table.attrs.update(
-        wheel=wheel.name, rail=rail.name, wheel_right=wheel_r.name, rail_right=rail_r.name,
-        gauge=gauge, inclination=incl, flange_back=flange_back, r0=r0, r0_right=r0_r,
-        e0=centre["e0"], angle0=centre["angle0"],
+    return ContactGeometry(
+        table, wheel=wheel.name, rail=rail.name, wheel_right=wheel_r.name,
+        rail_right=rail_r.name, gauge=gauge, inclination=incl, flange_back=flange_back, r0=r0,
+        r0_right=r0_r, e0=centre["e0"], angle0=centre["angle0"],
         y_flange=(float(flange_y[flange_y < 0].max()) if (flange_y < 0).any() else -math.inf,
-                  float(flange_y[flange_y > 0].min()) if (flange_y > 0).any() else math.inf),
-        units={"y": "m", "delta_r": "m", "r_left": "m", "r_right": "m", "wheel_left": "m",
-               "wheel_right": "m", "rail_left": "m", "rail_right": "m", "contact_left": "m",
-               "contact_right": "m", "angle_left": "rad", "angle_right": "rad",
-               "angle_difference": "rad", "roll": "rad", "second_gap": "m"})
-    return table
+                  float(flange_y[flange_y > 0].min()) if (flange_y > 0).any() else math.inf))
 
 
 def _touch_check(left, right, wheel, rail, gauge, flange_back):

@@ -11,7 +11,7 @@ import numpy as np
 from .. import _validate
 from .conicity import equivalent_conicity
 from .creep import creep_coefficients, curvature_sums, elastic_constants
-from .geometry import contact_geometry
+from .geometry import ContactGeometry, contact_geometry
 from .pair import PAIR_DEFAULTS
 
 __all__ = ["contact_parameters", "gravitational_stiffness", "PAIR_DEFAULTS", "PARAMETER_Y"]
@@ -74,29 +74,32 @@ def contact_parameters(wheel="S1002", rail="60E1", Q=None,
     if geometry is None:
         geometry = contact_geometry(wheel, rail, gauge=gauge, inclination=inclination,
                                     flange_back=flange_back, r0=r0, y=PARAMETER_Y)
+    elif not isinstance(geometry, ContactGeometry):
+        raise TypeError(f"geometry must be a ContactGeometry (railss.contact_geometry), got "
+                        f"{type(geometry).__name__}")
     table = equivalent_conicity(geometry, [amplitude])
-    gamma = float(table.conicity.iloc[0])
+    gamma = float(table["conicity"].iloc[0])
     if not math.isfinite(gamma):
         raise ValueError(f"no equivalent conicity at amplitude {amplitude * 1e3:g} mm (beyond "
                          f"the flange or the table)")
     c_g, c_gpsi, centre = gravitational_stiffness(geometry, table, Q, amplitude)
-    e0, delta0 = geometry.attrs["e0"], geometry.attrs["angle0"]
+    e0, delta0 = geometry.e0, geometry.angle0
     y_contact = _validate.number(y_contact, "y_contact", "m")
-    k = int(np.argmin(np.abs(geometry.y.to_numpy() - y_contact)))
-    row = geometry.iloc[k]
+    k = int(np.argmin(np.abs(geometry["y"].to_numpy() - y_contact)))
+    row = geometry.table.iloc[k]
     creep = {}
     for side in ("left", "right"):
         A, B = curvature_sums(geometry, row, side)
         creep[side] = creep_coefficients(Q / math.cos(row[f"angle_{side}"]), A, B, E, nu)
         creep[side].update(A=A, B=B)
     mean = {key: (creep["left"][key] + creep["right"][key]) / 2 for key in creep["left"]}
-    r0 = geometry.attrs["r0"]
+    r0 = geometry.r0
     keys = {"gamma": gamma, "c_g": c_g, "c_gpsi": c_gpsi, "chi_x": mean["f11"] / Q,
             "chi_y": mean["f22"] / Q, "chi_s": mean["f23"] / (Q * r0),
             "chi_z": mean["f33"] / (Q * r0 ** 2)}
     if details:
         info = {"e": e0, "delta_0": delta0, "amplitude": amplitude, "centre": centre,
-                "conicity_regression": float(table.conicity_regression.iloc[0]),
+                "conicity_regression": float(table["conicity_regression"].iloc[0]),
                 "y_contact": float(row["y"]), "Q": Q, "E": E, "nu": nu, **mean,
                 "left": creep["left"], "right": creep["right"]}
         return keys, info
@@ -111,7 +114,7 @@ def gravitational_stiffness(geometry, conicity, Q, amplitude):
     ----------
     geometry : ContactGeometry
         From :func:`railss.contact_geometry`.
-    conicity : pandas.DataFrame
+    conicity : EquivalentConicity or pandas.DataFrame
         From :func:`railss.equivalent_conicity` at ``amplitude`` (its first row is used).
     Q : float
         Wheel load [N].
@@ -122,10 +125,11 @@ def gravitational_stiffness(geometry, conicity, Q, amplitude):
     -------
     (c_g, c_gpsi, centre) : floats
     """
-    centre = float(conicity.centre.iloc[0])
-    window = (geometry.y >= centre - amplitude) & (geometry.y <= centre + amplitude)
-    tan_diff = np.tan(geometry.angle_left[window]) - np.tan(geometry.angle_right[window])
-    c_g = Q * float(np.polyfit(geometry.y[window], tan_diff, 1)[0])
-    c_gpsi = -2 * Q * geometry.attrs["e0"] * geometry.attrs["angle0"]
+    centre = float(conicity["centre"].iloc[0])
+    y = geometry["y"]
+    window = (y >= centre - amplitude) & (y <= centre + amplitude)
+    tan_diff = np.tan(geometry["angle_left"][window]) - np.tan(geometry["angle_right"][window])
+    c_g = Q * float(np.polyfit(y[window], tan_diff, 1)[0])
+    c_gpsi = -2 * Q * geometry.e0 * geometry.angle0
     return c_g, float(c_gpsi), centre
 

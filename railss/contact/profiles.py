@@ -8,6 +8,7 @@ devices write them.
 import math
 
 import numpy as np
+import pandas as pd
 from scipy import interpolate
 
 from .. import _files, _validate
@@ -71,6 +72,20 @@ class Profile:
     def __repr__(self):
         return (f"Profile({self.name!r}, {self.kind}, {self.y.size} points, "
                 f"{self.y[0] * 1e3:g} to {self.y[-1] * 1e3:g} mm)")
+
+    def to_pandas(self):
+        """The points as a new DataFrame: ``y``, ``z`` [m], then ``name``, ``kind`` and (wheels)
+        ``inner_face`` [m] as constant columns, so that a CSV of it stands alone."""
+        frame = pd.DataFrame({"y": self.y, "z": self.z, "name": self.name, "kind": self.kind})
+        if self.kind == "wheel":
+            frame["inner_face"] = self.inner_face
+        return frame
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.contact_plot.profile_plot`; returns its Figure."""
+        from ..contact_plot import profile_plot  # the one upward import: plotting
+
+        return profile_plot(self, **kwargs)
 
     def height(self, y):
         """``z`` at ``y`` [m]."""

@@ -379,9 +379,10 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
     ----------
     vehicle : Vehicle or str
         The vehicle (its other parameters unchanged).
-    conicity : pandas.DataFrame
-        From :func:`railss.equivalent_conicity` (rows with NaN conicity are kept, with NaN
-        speeds).
+    conicity : EquivalentConicity or pandas.DataFrame
+        From :func:`railss.equivalent_conicity`, or a frame of its columns ``amplitude`` [m]
+        and ``conicity`` [-] (e.g. its ``to_pandas()`` read back from CSV; ``wheel`` and
+        ``rail`` from its constant columns); rows with NaN conicity are kept, with NaN speeds.
     progress : bool or None
         A progress bar on stderr: True always, False (default) never, None only on a
         terminal.
@@ -407,5 +408,11 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
         table[column] = full
     table.attrs.update(sweep.attrs, units={"amplitude": "m", "conicity": "-",
                                            "critical_speed": "m/s", "frequency": "Hz"})
-    table.attrs.update({k: conicity.attrs[k] for k in ("wheel", "rail") if k in conicity.attrs})
+    if isinstance(conicity, pd.DataFrame):  # the pair from its constant columns, if any
+        pair = {k: conicity[k].iloc[0] for k in ("wheel", "rail")
+                if k in conicity.columns and len(conicity)}
+    else:
+        pair = {k: getattr(conicity, k) for k in ("wheel", "rail")
+                if getattr(conicity, k, None) is not None}
+    table.attrs.update(pair)
     return table
