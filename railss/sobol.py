@@ -6,16 +6,63 @@ its share with every interaction it takes part in. Both are estimated by SALib f
 design (:func:`railss.sample_design` with ``method="saltelli"``) with the estimators of
 Saltelli et al. (2010), confidence intervals by bootstrap (docs/study.md, "Sobol' indices"). The inputs are independent, each
 mapped from the unit cube by its own inverse transform, so the indices over the unit cube are
-those over the distributions.
+those over the distributions. The result is a :class:`SobolIndices`.
 """
+
+import dataclasses
 
 import numpy as np
 import pandas as pd
 
 from .designs import distributions_of, sample_design, unit_problem
-from .variants import parameter_study
+from .variants import ParameterStudy, parameter_study
 
-__all__ = ["sobol_analysis", "sobol_indices"]
+__all__ = ["SobolIndices", "sobol_analysis", "sobol_indices"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class SobolIndices:
+    """First and total Sobol' indices of one output, one row per parameter.
+
+    Not a DataFrame: ``indices["ST"]`` (a column of :attr:`table`) and ``len(indices)`` (its
+    rows) work, anything else DataFrame-like goes through :attr:`table` or
+    :meth:`to_pandas`.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        ``parameter``, ``S1`` and ``ST`` [-], and ``S1_conf``, ``ST_conf`` [-], the
+        half-widths of their confidence intervals, in the design's parameter order.
+    output : str
+        The study column analysed, e.g. ``"critical_speed"``.
+    conf_level : float
+        Confidence level of the intervals [-].
+    n_evaluations : int
+        Variants the indices were estimated from.
+    """
+
+    table: pd.DataFrame = dataclasses.field(repr=False)
+    output: str
+    conf_level: float
+    n_evaluations: int
+
+    def __getitem__(self, column):
+        return self.table[column]
+
+    def __len__(self):
+        return len(self.table)
+
+    def to_pandas(self):
+        """A new DataFrame: the table's columns, then ``output``, ``conf_level`` [-] and
+        ``n_evaluations`` as constant columns, so that a CSV of it stands alone."""
+        return self.table.assign(output=self.output, conf_level=self.conf_level,
+                                 n_evaluations=self.n_evaluations)
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.variants_plot.sobol_indices_plot`; returns its Figure."""
+        from .variants_plot import sobol_indices_plot  # the one upward import: plotting
+
+        return sobol_indices_plot(self, **kwargs)
 
 
 def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.95,
@@ -24,9 +71,9 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.9
 
     Parameters
     ----------
-    table : pandas.DataFrame
+    table : ParameterStudy or pandas.DataFrame
         A study on the design of :func:`railss.sample_design` with ``method="saltelli"``,
-        rows in the design's order (:func:`railss.parameter_study` keeps them).
+        rows in the design's order (:func:`railss.parameter_study` keeps them), or its table.
     distributions : mapping or sequence of str
         The design's distributions (only their names and order are used).
     output : str
@@ -40,10 +87,11 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.9
 
     Returns
     -------
-    pandas.DataFrame
-        One row per parameter: ``parameter``, ``S1`` and ``ST`` [-], and ``S1_conf``,
-        ``ST_conf`` [-], the half-widths of their confidence intervals, in the design's
-        parameter order. ``attrs`` holds ``output``, ``conf_level`` and ``n_evaluations``.
+    SobolIndices
+        ``output``, ``conf_level``, ``n_evaluations``, and its
+        :attr:`~SobolIndices.table`, one row per parameter: ``parameter``, ``S1`` and ``ST``
+        [-], and ``S1_conf``, ``ST_conf`` [-], the half-widths of their confidence intervals,
+        in the design's parameter order.
 
     Raises
     ------
@@ -55,6 +103,8 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.9
     from SALib.analyze import sobol as salib_sobol
 
     names = list(distributions)
+    if isinstance(table, ParameterStudy):
+        table = table.table
     if output not in table.columns:
         raise ValueError(f"no column {output!r} in the table (columns: "
                          f"{', '.join(map(str, table.columns))})")
@@ -75,8 +125,7 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.9
                                   seed=seed)
     frame = pd.DataFrame({"parameter": names, "S1": indices["S1"], "S1_conf": indices["S1_conf"],
                           "ST": indices["ST"], "ST_conf": indices["ST_conf"]})
-    frame.attrs.update(output=output, conf_level=conf_level, n_evaluations=len(y))
-    return frame
+    return SobolIndices(frame, output=output, conf_level=conf_level, n_evaluations=len(y))
 
 
 def sobol_indices(vehicle, distributions, n, seed=0, conf_level=0.95, output="critical_speed",
@@ -108,8 +157,9 @@ def sobol_indices(vehicle, distributions, n, seed=0, conf_level=0.95, output="cr
 
     Returns
     -------
-    pandas.DataFrame
-        As :func:`sobol_analysis`: ``parameter``, ``S1``, ``S1_conf``, ``ST``, ``ST_conf``.
+    SobolIndices
+        As :func:`sobol_analysis`: columns ``parameter``, ``S1``, ``S1_conf``, ``ST``,
+        ``ST_conf``.
 
     See Also
     --------
@@ -121,7 +171,7 @@ def sobol_indices(vehicle, distributions, n, seed=0, conf_level=0.95, output="cr
     >>> indices = railss.sobol_indices(
     ...     "seed", {"gamma": ("uniform", 0.05, 0.3), "c_sy": ("uniform", 1e4, 4e4)}, 64,
     ...     workers=1)
-    >>> indices.set_index("parameter").ST.idxmax()
+    >>> indices.table.set_index("parameter")["ST"].idxmax()
     'gamma'
     """
     distributions_of(distributions)

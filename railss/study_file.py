@@ -167,7 +167,7 @@ def _influential(table, parameters, indices):
     """The two parameters that matter most: largest total Sobol' index, else largest
     |Spearman rank correlation| with the critical speed."""
     if indices is not None:
-        return list(indices.sort_values("ST", ascending=False)["parameter"][:2])
+        return list(indices.table.sort_values("ST", ascending=False)["parameter"][:2])
     rows = table.dropna(subset=["critical_speed"])
     if len(rows) < 3:
         return list(parameters[:2])
@@ -231,10 +231,11 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
         spec = load_study_spec(spec)
     out = Path(out)
     design = spec.design_table()
-    table = parameter_study(spec.vehicle, design, executor, workers=workers,
+    study = parameter_study(spec.vehicle, design, executor, workers=workers,
                             chunk_size=spec.chunk_size, out=out, resume=resume,
                             ride_speeds=spec.ride_speeds, track=spec.track, progress=progress,
                             **spec.options)
+    table = study.to_pandas()
     _files.write_with(out / "study.csv", lambda p: table.to_csv(p, index=False))
     _files.write_with(out / "study.parquet", table.to_parquet)
 
@@ -245,7 +246,8 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
         except ValueError as error:
             indices_note = f"Sobol' indices not computed: {error}"
         else:
-            _files.write_with(out / "sobol_indices.csv", lambda p: indices.to_csv(p, index=False))
+            _files.write_with(out / "sobol_indices.csv",
+                              lambda p: indices.to_pandas().to_csv(p, index=False))
 
     figures_dir = out / "figures"
     figures_dir.mkdir(exist_ok=True)
@@ -276,10 +278,10 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
         statuses=table["status"].value_counts().to_dict(), nominal=str(nominal),
         numbers=_summary_numbers(table), indices=None if indices is None else [
             (row.parameter, f"{row.S1:.3f} ± {row.S1_conf:.3f}",
-             f"{row.ST:.3f} ± {row.ST_conf:.3f}") for row in indices.itertuples()],
+             f"{row.ST:.3f} ± {row.ST_conf:.3f}") for row in indices.table.itertuples()],
         indices_note=indices_note, figures=[(f"figures/{n}", c) for n, (_, c) in figures.items()],
         errors=[(str(i), e) for i, e in errors.head(10).items()], n_errors=len(errors),
-        computed=table.attrs["computed"], resumed=table.attrs["resumed"],
+        computed=study.computed, resumed=study.resumed,
         files=[f for f in ("study.csv", "study.parquet", "sobol_indices.csv")
                if (out / f).is_file()])
     return _files.write_with(out / "summary.html",

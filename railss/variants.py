@@ -6,10 +6,11 @@ executor: local processes by default, any ``concurrent.futures.Executor``, or a
 ``dask.distributed.Client``. A variant is evaluated by the same code wherever it runs, with
 one BLAS thread, so the results do not depend on the executor. With a study directory every
 finished chunk is written as it completes, and a study resumes from what is there
-(docs/study.md, "Chunks, executors and resume").
+(docs/study.md, "Chunks, executors and resume"). The result is a :class:`ParameterStudy`.
 """
 
 import concurrent.futures as cf
+import dataclasses
 import json
 import math
 import multiprocessing
@@ -29,7 +30,7 @@ from .stability import critical_speed
 from .track import track_psd
 from .vehicle_file import load_vehicle, vehicle_from_dict
 
-__all__ = ["RESULT_COLUMNS", "parameter_study"]
+__all__ = ["RESULT_COLUMNS", "ParameterStudy", "parameter_study"]
 
 #: The result columns of every variant; ``ride_index_<speed>`` columns follow, then ``error``.
 RESULT_COLUMNS = ("critical_speed", "frequency", "wavelength", "mode", "status")
@@ -42,6 +43,51 @@ ATTEMPTS = 3
 FORMAT = 1
 
 _TEXT = ("mode", "status", "error")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ParameterStudy:
+    """The variants of :func:`parameter_study`: their samples and results, one row each.
+
+    Not a DataFrame: ``study["critical_speed"]`` (a column of :attr:`table`) and
+    ``len(study)`` (its rows) work, anything else DataFrame-like goes through :attr:`table`
+    or :meth:`to_pandas`.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The sample columns, then the results (columns in :func:`parameter_study`); the index
+        is that of the samples.
+    vehicle : str
+        Name of the base vehicle.
+    computed : int
+        Variants computed by this call.
+    resumed : int
+        Variants read back from the study directory (``out``).
+    """
+
+    table: pd.DataFrame = dataclasses.field(repr=False)
+    vehicle: str
+    computed: int
+    resumed: int
+
+    def __getitem__(self, column):
+        return self.table[column]
+
+    def __len__(self):
+        return len(self.table)
+
+    def to_pandas(self):
+        """The samples and results as a new DataFrame (the index of the samples); it needs no
+        context columns: the plots read only its columns."""
+        return self.table.copy()
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.variants_plot.critical_speed_histogram_plot`; returns its
+        Figure."""
+        from .variants_plot import critical_speed_histogram_plot  # the one upward import
+
+        return critical_speed_histogram_plot(self, **kwargs)
 
 
 def _critical_speed(vehicle, options):
@@ -334,14 +380,15 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
 
     Returns
     -------
-    pandas.DataFrame
-        The sample columns, then ``critical_speed`` [m/s], ``frequency`` [Hz] and
+    ParameterStudy
+        ``vehicle``, ``computed`` and ``resumed`` (variants computed now and read back from
+        ``out``), and its :attr:`~ParameterStudy.table`: the sample columns, then
+        ``critical_speed`` [m/s], ``frequency`` [Hz] and
         ``wavelength`` [m] of the crossing (NaN unless ``status`` is ``"critical"``),
         ``mode``, ``status`` (``"critical"``, ``"stable"``, ``"unstable"``, or ``"invalid"``
         for a variant whose parameters are invalid), ``ride_index_<speed>`` [-] (NaN where the
         variant is unstable at that speed), and ``error`` (the message of a failure, else
-        missing). The index is that of ``samples``. ``attrs`` holds ``vehicle``,
-        ``computed`` and ``resumed`` (variants computed now and read back from ``out``).
+        missing). The index is that of ``samples``.
 
     Raises
     ------
@@ -358,8 +405,8 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     Examples
     --------
     >>> import railss
-    >>> table = railss.parameter_study("seed", {"gamma": [0.04, 0.1]}, workers=1)
-    >>> table.critical_speed.round(1).tolist()
+    >>> study = railss.parameter_study("seed", {"gamma": [0.04, 0.1]}, workers=1)
+    >>> study["critical_speed"].round(1).tolist()
     [61.0, 37.7]
     """
     if resume and out is None:
@@ -419,6 +466,5 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
             _execute(tasks, executor, workers, done, bar.update)
     frame = pd.concat([results[i] for i in sorted(results)])
     frame.index = samples.index
-    table = pd.concat([samples, frame], axis=1)
-    table.attrs.update(vehicle=vehicle.name, computed=n - resumed, resumed=resumed)
-    return table
+    return ParameterStudy(pd.concat([samples, frame], axis=1), vehicle=vehicle.name,
+                          computed=n - resumed, resumed=resumed)

@@ -1,12 +1,14 @@
 """Plots of parameter studies: the spread of the critical speed and what drives it.
 
-Compute, then plot: each function takes a table of :func:`railss.parameter_study` or of
-:func:`railss.sobol_indices` (also read back from its CSV: nothing hidden in ``attrs`` is
-needed) and returns its matplotlib Figure. docs/study.md shows what each is for.
+Compute, then plot: each function takes the result of :func:`railss.parameter_study` or of
+:func:`railss.sobol_indices`, or its ``to_pandas()`` frame (also read back from its CSV: the
+context is in its columns), takes ``ax=`` and returns its matplotlib Figure. docs/study.md shows
+what each is for.
 """
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 
 from .vehicle import PARAMETER_UNITS
 
@@ -20,6 +22,11 @@ def _axes(ax, size):
     if ax is None:
         return plt.subplots(figsize=size, layout="constrained")
     return ax.figure, ax
+
+
+def _table(result):
+    """The table of a ParameterStudy or SobolIndices, or the DataFrame given."""
+    return result if isinstance(result, pd.DataFrame) else result.table
 
 
 def _label(column):
@@ -39,8 +46,9 @@ def critical_speed_histogram_plot(table, ax=None, bins="auto"):
 
     Parameters
     ----------
-    table : pandas.DataFrame
-        From :func:`railss.parameter_study` (columns ``critical_speed`` [m/s], ``status``).
+    table : ParameterStudy or pandas.DataFrame
+        From :func:`railss.parameter_study`, or its table (columns ``critical_speed`` [m/s],
+        ``status``).
     ax : matplotlib.axes.Axes, optional
         Axes to draw on.
     bins : int or str
@@ -50,6 +58,7 @@ def critical_speed_histogram_plot(table, ax=None, bins="auto"):
     -------
     matplotlib.figure.Figure
     """
+    table = _table(table)
     fig, ax = _axes(ax, (8.0, 4.5))
     speeds = table["critical_speed"].dropna().to_numpy(dtype=float)
     if speeds.size:
@@ -71,29 +80,41 @@ def critical_speed_histogram_plot(table, ax=None, bins="auto"):
     return fig
 
 
-def critical_speed_scatter_plot(table, parameters, color=None):
+def critical_speed_scatter_plot(table, parameters, color=None, ax=None):
     """The critical speed against each of a few parameters, one panel each.
 
     Parameters
     ----------
-    table : pandas.DataFrame
-        From :func:`railss.parameter_study`.
+    table : ParameterStudy or pandas.DataFrame
+        From :func:`railss.parameter_study`, or its table.
     parameters : sequence of str
         Design columns, one panel each (e.g. the two of largest total Sobol' index).
     color : str, optional
         A column the points are coloured by (default: the next parameter of ``parameters``).
+    ax : matplotlib Axes or sequence of them, optional
+        One Axes per parameter (default: a new figure of one row of panels).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    table = _table(table)
     parameters = list(parameters)
     if not parameters:
         raise ValueError("give at least one parameter to plot against")
-    fig, axes = plt.subplots(1, len(parameters), figsize=(5.0 * len(parameters) + 1.0, 4.5),
-                             layout="constrained", sharey=True, squeeze=False)
+    if ax is None:
+        fig, axes = plt.subplots(1, len(parameters),
+                                 figsize=(5.0 * len(parameters) + 1.0, 4.5),
+                                 layout="constrained", sharey=True, squeeze=False)
+        axes = axes[0]
+    else:
+        axes = list(np.ravel(np.asarray(ax, dtype=object)))
+        if len(axes) != len(parameters):
+            raise ValueError(f"give one Axes per parameter: {len(parameters)} parameters, "
+                             f"{len(axes)} axes")
+        fig = axes[0].figure
     rows = table.dropna(subset=["critical_speed"])
-    for k, (ax, parameter) in enumerate(zip(axes[0], parameters)):
+    for k, (ax, parameter) in enumerate(zip(axes, parameters)):
         by = color or (parameters[(k + 1) % len(parameters)] if len(parameters) > 1 else None)
         points = ax.scatter(rows[parameter], rows["critical_speed"], s=8, alpha=0.7,
                             c=None if by is None else rows[by], cmap="viridis")
@@ -101,7 +122,7 @@ def critical_speed_scatter_plot(table, parameters, color=None):
             fig.colorbar(points, ax=ax, label=_label(by))
         ax.set_xlabel(_label(parameter))
         ax.grid(True, alpha=0.3)
-    axes[0, 0].set_ylabel("critical speed [m/s]")
+    axes[0].set_ylabel("critical speed [m/s]")
     rest = _not_critical(table)
     fig.suptitle("Critical speed against the parameters"
                  + (f" (not shown, no critical speed: {rest})" if rest else ""), fontsize=10)
@@ -117,9 +138,10 @@ def sobol_indices_plot(indices, ax=None):
 
     Parameters
     ----------
-    indices : pandas.DataFrame
-        From :func:`railss.sobol_indices` (columns ``parameter``, ``S1``, ``S1_conf``,
-        ``ST``, ``ST_conf``).
+    indices : SobolIndices or pandas.DataFrame
+        From :func:`railss.sobol_indices`, or its ``to_pandas()`` frame (columns
+        ``parameter``, ``S1``, ``S1_conf``, ``ST``, ``ST_conf``; ``output`` names the output
+        in the title, default the critical speed).
     ax : matplotlib.axes.Axes, optional
         Axes to draw on.
 
@@ -127,7 +149,12 @@ def sobol_indices_plot(indices, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    rows = indices.sort_values("ST", kind="stable")
+    if isinstance(indices, pd.DataFrame):
+        output = (str(indices["output"].iloc[0]) if "output" in indices.columns and len(indices)
+                  else "critical_speed")
+    else:
+        output = indices.output
+    rows = _table(indices).sort_values("ST", kind="stable")
     fig, ax = _axes(ax, (8.0, 0.5 * len(rows) + 2.0))
     where, height = np.arange(len(rows)), 0.38
     ax.barh(where + height / 2, rows["S1"], height, xerr=rows["S1_conf"], color="C0",
@@ -137,8 +164,7 @@ def sobol_indices_plot(indices, ax=None):
     ax.set_yticks(where, [_label(p) for p in rows["parameter"]], fontsize=8)
     ax.axvline(0.0, color="k", linewidth=0.8)
     ax.set_xlabel("Sobol' index [-] (share of the variance; bars: confidence interval)")
-    output = indices.attrs.get("output", "critical speed").replace("_", " ")
-    ax.set_title(f"Global sensitivity of the {output}", fontsize=10)
+    ax.set_title(f"Global sensitivity of the {output.replace('_', ' ')}", fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(True, axis="x", alpha=0.3)
     return fig

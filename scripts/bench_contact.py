@@ -133,12 +133,12 @@ def main():
     rolls = baseline_geometry(plain, plain, ys)
     t_geometry = (time.perf_counter() - start) * N_POSITIONS / BASELINE_POSITIONS
     check = railss.contact_geometry("S1002", "60E1", y=np.array(ys))
-    roll_error = float(np.max(np.abs(np.array(rolls) - check.roll.to_numpy())))
+    roll_error = float(np.max(np.abs(np.array(rolls) - check["roll"].to_numpy())))
     start = time.perf_counter()
     amps = np.linspace(1e-3, 5e-3, BASELINE_AMPLITUDES)
-    plain_conicity = baseline_conicity(geometry.y.tolist(), geometry.delta_r.tolist(), amps)
+    plain_conicity = baseline_conicity(geometry["y"].tolist(), geometry["delta_r"].tolist(), amps)
     t_conicity = (time.perf_counter() - start) * N_AMPLITUDES / BASELINE_AMPLITUDES
-    ours = railss.equivalent_conicity(geometry, amps).conicity.to_numpy()
+    ours = railss.equivalent_conicity(geometry, amps)["conicity"].to_numpy()
     conicity_error = float(np.max(np.abs(np.array(plain_conicity) - ours)))
     t_base = t_geometry + t_conicity
     print(f"contact geometry ({N_POSITIONS} positions) + equivalent conicity "
@@ -150,7 +150,7 @@ def main():
     print(f"  speed-up                          {t_base / t_railss:8.1f}x")
     print(f"  agreement: roll {roll_error:.1e} rad, conicity {conicity_error:.1e}")
     print(f"  equivalent conicity at 3 mm: "
-          f"{np.interp(3e-3, table.amplitude, table.conicity):.4f}")
+          f"{np.interp(3e-3, table['amplitude'], table['conicity']):.4f}")
 
 
 if __name__ == "__main__":

@@ -88,7 +88,7 @@ def main(argv=None):
     single, one, two, dask = best["single"], best["one"], best["two"], best["dask"]
     ideal = single * n / 2
 
-    statuses = table_2.status.value_counts().to_dict()
+    statuses = table_2["status"].value_counts().to_dict()
     print(f"{n} variants of the seed coach ({statuses}); single-vehicle critical speed "
           f"{single * 1e3:.2f} ms (mean of {args.baseline}); best of {args.repeat}")
     print(f"{'case':<44}{'time':>10}{'ratio':>10}{'target':>12}")
@@ -100,8 +100,8 @@ def main(argv=None):
     for name, seconds, ratio, target in rows:
         print(f"{name:<44}{seconds:>9.1f}s{ratio:>10.2f}{target:>12}")
     print(f"throughput on 2 local workers: {n / two:.0f} variants/s (ideal {n / ideal:.0f})")
-    pd.testing.assert_frame_equal(table_1, table_2, check_exact=True)
-    pd.testing.assert_frame_equal(table_1, table_d, check_exact=True)
+    pd.testing.assert_frame_equal(table_1.table, table_2.table, check_exact=True)
+    pd.testing.assert_frame_equal(table_1.table, table_d.table, check_exact=True)
     print("the three tables are equal bit for bit")
 
 

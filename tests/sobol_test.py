@@ -35,16 +35,24 @@ def test_ishigami_indices_within_their_confidence_intervals():
     first, total = ishigami_indices()
     assert np.allclose(first, [0.3139, 0.4424, 0.0], atol=1e-4)  # the published values
     assert np.allclose(total, [0.5576, 0.4424, 0.2437], atol=1e-4)
-    assert (np.abs(indices.S1 - first) <= indices.S1_conf).all()
-    assert (np.abs(indices.ST - total) <= indices.ST_conf).all()
-    assert (indices.ST_conf < 0.1).all()  # intervals narrow enough to mean something
+    assert (np.abs(indices["S1"] - first) <= indices["S1_conf"]).all()
+    assert (np.abs(indices["ST"] - total) <= indices["ST_conf"]).all()
+    assert (indices["ST_conf"] < 0.1).all()  # intervals narrow enough to mean something
+    assert (indices.output, indices.conf_level, indices.n_evaluations) == ("y", 0.95, 5120)
+    frame = indices.to_pandas()
+    assert not frame.attrs and len(frame) == len(indices) == 3
+    assert list(frame.columns) == ["parameter", "S1", "S1_conf", "ST", "ST_conf", "output",
+                                   "conf_level", "n_evaluations"]
+    assert set(frame["output"]) == {"y"} and set(frame["n_evaluations"]) == {5120}
 
 
 def test_sobol_indices_of_the_critical_speed():
     """Conicity dominates the critical speed (seed section 5) over a vertical damping."""
     spec = {"gamma": ("uniform", 0.05, 0.3), "c_sz": ("uniform", 1e4, 3e4)}
     with ThreadPoolExecutor(1) as pool:
-        indices = railss.sobol_indices("seed", spec, 32, executor=pool).set_index("parameter")
+        result = railss.sobol_indices("seed", spec, 32, executor=pool)
+    assert isinstance(result, railss.sobol.SobolIndices) and result.n_evaluations == 32 * 4
+    indices = result.table.set_index("parameter")
     assert indices.loc["gamma", "S1"] > 0.9 and indices.loc["c_sz", "ST"] < 0.05
     assert list(indices.columns) == ["S1", "S1_conf", "ST", "ST_conf"]
 

@@ -60,13 +60,14 @@ def test_a_saltelli_study_file_writes_table_indices_figures_and_summary(tmp_path
     assert len(table) == 4 * (2 + 2)
     design = railss.sample_design(spec.distributions, 4, "saltelli", seed=1)
     with ThreadPoolExecutor(1) as pool:
-        expected = railss.parameter_study("seed", design, pool, ride_speeds=[25.0])
+        expected = railss.parameter_study("seed", design, pool, ride_speeds=[25.0]).table
     pd.testing.assert_frame_equal(table, expected, check_exact=True)
     csv = pd.read_csv(out / "study.csv")
-    assert csv.critical_speed.tolist() == pytest.approx(expected.critical_speed.tolist(),
-                                                        rel=1e-15)
+    assert csv["critical_speed"].tolist() == pytest.approx(
+        expected["critical_speed"].tolist(), rel=1e-15)
     indices = pd.read_csv(out / "sobol_indices.csv")
-    assert list(indices.parameter) == ["gamma", "k_px=k_py"]
+    assert list(indices["parameter"]) == ["gamma", "k_px=k_py"]
+    assert set(indices["output"]) == {"critical_speed"} and set(indices["conf_level"]) == {0.95}
     for name in ("critical_speed_histogram", "sobol_indices", "critical_speed_scatter"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 10_000
     text = page.read_text()
@@ -135,6 +136,6 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resume_computes_the_rest(tmp_path)
     table = pd.read_parquet(out / "study.parquet")
     design = load_study_spec(spec).design_table()
     with ThreadPoolExecutor(1) as pool:
-        expected = railss.parameter_study("seed", design, pool)
+        expected = railss.parameter_study("seed", design, pool).table
     pd.testing.assert_frame_equal(table, expected, check_exact=True)
     assert f"{2 * saved} variants were read back" in (out / "summary.html").read_text()

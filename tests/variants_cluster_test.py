@@ -42,7 +42,7 @@ def client():
 
 def test_cluster_results_equal_local_results_bit_for_bit(client, design, local):
     table = railss.parameter_study("seed", design, client, chunk_size=8)
-    pd.testing.assert_frame_equal(table, local, check_exact=True)
+    pd.testing.assert_frame_equal(table.table, local.table, check_exact=True)
     assert len(client.nthreads()) == 2
 
 
@@ -55,5 +55,5 @@ def test_a_worker_killed_during_the_study_loses_no_variant(client, design, local
 
     table = kill_during_study(out, lambda: railss.parameter_study(
         "seed", design, client, chunk_size=2, out=out), kill)
-    pd.testing.assert_frame_equal(table, local, check_exact=True)
+    pd.testing.assert_frame_equal(table.table, local.table, check_exact=True)
     assert len(list((out / "chunks").glob("chunk-*"))) == 64

@@ -1,4 +1,5 @@
-"""Plots of parameter studies: they draw the tables as read back from CSV, with units."""
+"""Plots of parameter studies: they draw the results, and their tables as read back from CSV
+(the same figure), with units."""
 
 import io
 
@@ -9,6 +10,8 @@ import pytest
 from matplotlib.figure import Figure
 
 import railss
+from railss.sobol import SobolIndices
+from railss.variants import ParameterStudy
 
 
 @pytest.fixture(autouse=True)
@@ -38,7 +41,7 @@ def test_histogram_counts_the_variants_and_names_the_rest(table):
     assert isinstance(fig, Figure) and ax.get_xlabel() == "critical speed [m/s]"
     assert sum(p.get_height() for p in ax.patches) == 47
     assert "3 stable" in ax.get_title()
-    median = np.median(table.critical_speed.dropna())
+    median = np.median(table["critical_speed"].dropna())
     assert any(np.isclose(line.get_xdata()[0], median) for line in ax.lines)
 
 
@@ -59,3 +62,65 @@ def test_sobol_bars_with_their_intervals():
     assert widths == [0.1, 0.12, 0.8, 0.85]
     assert [t.get_text() for t in ax.get_yticklabels()] == ["c_sy [N s/m]", "gamma [-]"]
     assert "Sobol' index [-]" in ax.get_xlabel()
+
+
+def drawn(figure):
+    """What a figure shows: per axes its title, labels, tick labels, legend, lines, bars and
+    points."""
+    out = []
+    for ax in figure.axes:
+        legend = ax.get_legend()
+        out.append((ax.get_title(), ax.get_xlabel(), ax.get_ylabel(),
+                    [t.get_text() for t in ax.get_yticklabels()],
+                    [t.get_text() for t in legend.get_texts()] if legend else [],
+                    [line.get_xydata().tolist() for line in ax.lines],
+                    [(p.get_x(), p.get_y(), p.get_width(), p.get_height()) for p in ax.patches],
+                    [c.get_offsets().tolist() for c in ax.collections]))
+    return out
+
+
+def test_a_study_result_plots_as_its_csv(table):
+    study = ParameterStudy(table, vehicle="seed", computed=50, resumed=0)
+    assert len(study) == 50 and study["status"].eq("critical").sum() == 47
+    frame = study.to_pandas()
+    assert not frame.attrs and frame is not study.table
+    pd.testing.assert_frame_equal(frame, table)
+    fig = study.plot()
+    assert isinstance(fig, Figure) and fig.axes[0].get_xlabel() == "critical speed [m/s]"
+    assert fig.axes[0].get_ylabel() == "variants"
+    assert drawn(fig) == drawn(railss.critical_speed_histogram_plot(_from_csv(frame)))
+    scatter = railss.critical_speed_scatter_plot(study, ["gamma", "k_px=k_py"])
+    assert drawn(scatter) == drawn(railss.critical_speed_scatter_plot(
+        _from_csv(frame), ["gamma", "k_px=k_py"]))
+
+
+def test_the_plots_take_ax(table):
+    fig, ax = plt.subplots()
+    assert railss.critical_speed_histogram_plot(table, ax=ax) is fig and ax.patches
+    fig, axes = plt.subplots(1, 2)
+    assert railss.critical_speed_scatter_plot(table, ["gamma", "k_px=k_py"], ax=axes) is fig
+    assert axes[1].get_xlabel() == "k_px=k_py [N/m]" and axes[0].collections
+    with pytest.raises(ValueError, match="one Axes per parameter"):
+        railss.critical_speed_scatter_plot(table, ["gamma"], ax=axes)
+    fig, ax = plt.subplots()
+    indices = pd.DataFrame({"parameter": ["gamma"], "S1": [0.8], "S1_conf": [0.05],
+                            "ST": [0.85], "ST_conf": [0.04]})
+    assert railss.sobol_indices_plot(indices, ax=ax) is fig and ax.patches
+
+
+def test_sobol_indices_plot_as_their_csv():
+    indices = SobolIndices(pd.DataFrame({
+        "parameter": ["gamma", "c_sy"], "S1": [0.8, 0.1], "S1_conf": [0.05, 0.02],
+        "ST": [0.85, 0.12], "ST_conf": [0.04, 0.03]}), output="ride_index_30",
+        conf_level=0.9, n_evaluations=64)
+    frame = indices.to_pandas()
+    assert not frame.attrs and len(indices) == 2
+    assert set(frame["output"]) == {"ride_index_30"} and set(frame["conf_level"]) == {0.9}
+    fig = indices.plot()
+    assert isinstance(fig, Figure)
+    assert fig.axes[0].get_title() == "Global sensitivity of the ride index 30"
+    assert fig.axes[0].get_xlabel() and fig.axes[0].get_yticklabels()
+    assert drawn(fig) == drawn(railss.sobol_indices_plot(_from_csv(frame)))
+    # without the context column: the critical speed, the default output
+    assert "critical speed" in railss.sobol_indices_plot(
+        _from_csv(indices.table)).axes[0].get_title()

@@ -71,9 +71,9 @@ def test_study_equals_the_api_calls(tmp_path):
     for source, executor in (("seed", None), (path, ThreadPoolExecutor(1))):
         table = railss.parameter_study(source, grid, executor, workers=2,
                                        ride_speeds=[30.0, 45.0])
-        assert len(table) == 4 and table.attrs["computed"] == 4
+        assert len(table) == 4 and table.computed == 4
         base = railss.load_vehicle(source)
-        for _, row in table.iterrows():
+        for _, row in table.table.iterrows():
             variant = base.replace(gamma=row.gamma, k_px=row["k_px=k_py"],
                                    k_py=row["k_px=k_py"])
             result = railss.critical_speed(variant, method="grid", n_grid=24)  # the study's
@@ -97,12 +97,12 @@ def test_an_invalid_variant_gets_its_error_in_its_row():
     samples = pd.DataFrame({"gamma": [0.04, -0.1, np.nan, 0.1], "m_b": [2300.0, 2300, 2300, 0]})
     with ThreadPoolExecutor(1) as pool:
         table = railss.parameter_study("seed", samples, pool)
-    assert table.status.tolist() == ["critical", "invalid", "invalid", "invalid"]
-    assert round(table.critical_speed[0], 1) == 61.0 and table.error.isna()[0]
-    assert "gamma must not be negative" in table.error[1]
-    assert "gamma must be a finite number" in table.error[2]
-    assert "m_b must be positive" in table.error[3]
-    assert table.loc[1:, ["critical_speed", "frequency", "wavelength"]].isna().all().all()
+    assert table["status"].tolist() == ["critical", "invalid", "invalid", "invalid"]
+    assert round(table["critical_speed"][0], 1) == 61.0 and table["error"].isna()[0]
+    assert "gamma must not be negative" in table["error"][1]
+    assert "gamma must be a finite number" in table["error"][2]
+    assert "m_b must be positive" in table["error"][3]
+    assert table.table.loc[1:, ["critical_speed", "frequency", "wavelength"]].isna().all().all()
 
 
 def test_unknown_parameter_and_bad_options_fail_before_any_work():
@@ -154,18 +154,32 @@ def test_resume_computes_exactly_the_missing_chunks(tmp_path, design, reference)
     counting = Counting()
     with counting:
         table = railss.parameter_study("seed", design, counting, out=out, resume=True)
-    assert counting.variants == 5 + 4 and table.attrs["computed"] == 9
-    assert table.attrs["resumed"] == 15
+    assert counting.variants == 5 + 4 and table.computed == 9
+    assert table.resumed == 15
     for path in (chunks[0], chunks[2], chunks[3]):  # untouched
         assert path.stat().st_mtime_ns == before[path]
     assert not list((out / "chunks").glob(".*.tmp-*"))
-    pd.testing.assert_frame_equal(table, reference, check_exact=True)
+    pd.testing.assert_frame_equal(table.table, reference.table, check_exact=True)
 
     counting = Counting()  # complete: nothing computed, the same table read back
     with counting:
         again = railss.parameter_study("seed", design, counting, out=out, resume=True)
     assert counting.variants == 0
-    pd.testing.assert_frame_equal(again, reference, check_exact=True)
+    pd.testing.assert_frame_equal(again.table, reference.table, check_exact=True)
+
+
+def test_the_study_is_a_result_with_its_table(reference, design):
+    assert isinstance(reference, railss.variants.ParameterStudy)
+    assert (reference.vehicle, reference.computed, reference.resumed) == ("seed", 24, 0)
+    assert len(reference) == len(design) and "table" not in repr(reference)
+    frame = reference.to_pandas()
+    assert not frame.attrs and frame.index.equals(design.index)
+    pd.testing.assert_frame_equal(frame, reference.table, check_exact=True)
+    assert list(frame.columns[:2]) == list(design.columns)
+    frame.loc[frame.index[0], "critical_speed"] = -1.0  # a new frame
+    assert reference["critical_speed"].iloc[0] > 0
+    with pytest.raises(AttributeError):
+        reference.critical_speed  # column access is by key only  # noqa: B018
 
 
 def test_resume_refuses_another_study(tmp_path, design):
@@ -214,8 +228,8 @@ def test_a_killed_study_resumes(tmp_path, long_design, long_reference):
     counting = Counting()
     with counting:
         table = railss.parameter_study("seed", long_design, counting, out=out, resume=True)
-    assert counting.variants == N_LONG - 2 * saved == table.attrs["computed"]
-    pd.testing.assert_frame_equal(table, long_reference, check_exact=True)
+    assert counting.variants == N_LONG - 2 * saved == table.computed
+    pd.testing.assert_frame_equal(table.table, long_reference.table, check_exact=True)
 
 
 def test_a_local_worker_killed_mid_study_loses_nothing(tmp_path, long_design, long_reference,
@@ -227,5 +241,5 @@ def test_a_local_worker_killed_mid_study_loses_nothing(tmp_path, long_design, lo
         "seed", long_design, workers=2, chunk_size=2, out=out),
         lambda: os.kill(multiprocessing.active_children()[0].pid, signal.SIGKILL))
     assert len(pools) == 2  # the broken pool was rebuilt once
-    pd.testing.assert_frame_equal(table, long_reference, check_exact=True)
+    pd.testing.assert_frame_equal(table.table, long_reference.table, check_exact=True)
     assert json.loads((out / "study.json").read_text())["n_variants"] == N_LONG

@@ -34,7 +34,7 @@ from .conicity import EquivalentConicity, equivalent_conicity
 from .creep import creep_coefficients, hertz_ellipse, kalker_coefficients
 from .parameters import contact_parameters
 
-__all__ = ["Profile", "ContactGeometry", "EquivalentConicity", "wheel_profile", "rail_profile", "read_profile_csv",
-           "profile_names", "parse_inclination", "contact_geometry", "equivalent_conicity",
+__all__ = ["Profile", "ContactGeometry", "EquivalentConicity", "wheel_profile", "rail_profile",
+           "read_profile_csv", "profile_names", "parse_inclination", "contact_geometry", "equivalent_conicity",
            "hertz_ellipse", "kalker_coefficients", "creep_coefficients", "contact_parameters",
            "PAIR_DEFAULTS"]

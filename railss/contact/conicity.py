@@ -168,8 +168,9 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
         :attr:`~EquivalentConicity.table` has the columns ``amplitude`` [m], ``conicity``
         (EN 15302 integration) [-], ``conicity_regression`` [-], ``centre`` (the
         oscillation's centre ``y_c``) [m] and, for a contact geometry, ``wavelength``
-        (Klingel, with its ``e0`` and ``r0``) [m]. NaN, with a warning, where the oscillation reaches beyond the table or onto the
-        flange, or ``delta_r`` does not restore the wheelset.
+        (Klingel, with its ``e0`` and ``r0``) [m]. NaN, with a warning, where the oscillation
+        reaches beyond the table or onto the flange, or ``delta_r`` does not restore the
+        wheelset.
     """
     y, dr, (flange_lo, flange_hi), e0, r0 = _geometry_arrays(geometry)
     amplitudes = np.atleast_1d(number_array(amplitudes, "amplitudes", "m"))
