@@ -382,7 +382,7 @@ def contact_geometry(wheel, rail, gauge=PAIR_DEFAULTS["gauge"],
     return ContactGeometry(
         table, wheel=wheel.name, rail=rail.name, wheel_right=wheel_r.name,
         rail_right=rail_r.name, gauge=gauge, inclination=incl, flange_back=flange_back, r0=r0,
-        r0_right=r0_r, e0=centre["e0"], angle0=centre["angle0"],
+        r0_right=r0_r, e0=float(centre["e0"]), angle0=float(centre["angle0"]),
         y_flange=(float(flange_y[flange_y < 0].max()) if (flange_y < 0).any() else -math.inf,
                   float(flange_y[flange_y > 0].min()) if (flange_y > 0).any() else math.inf))
 
