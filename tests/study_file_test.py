@@ -131,7 +131,7 @@ def test_a_local_study_needs_no_dask(monkeypatch):
         monkeypatch.setitem(sys.modules, name, None)  # any import of them would fail
     with ThreadPoolExecutor(1) as pool:
         table = railss.parameter_study("seed", {"gamma": [0.1]}, pool)
-    assert table.critical_speed.round(1).tolist() == [37.7]
+    assert table["critical_speed"].round(1).tolist() == [37.7]
 
 
 @pytest.mark.slow
