@@ -1,10 +1,13 @@
 """Plots of the stability analysis: root locus versus speed, pole map, damping, sweeps, maps.
 
-Compute, then plot: every function takes the data objects of :mod:`railss.stability` (or a
-vehicle and a speed, for the pole map) and computes nothing a user could not get from that API;
-each takes ``ax=`` and returns its matplotlib Figure, or python-control's ControlPlot where
-python-control draws. docs/stability.md shows what each plot is for.
+Compute, then plot: every function takes the result objects of :mod:`railss.stability` (or a
+vehicle and a speed, for the pole map), or the table results' ``to_pandas()`` read back from a
+CSV file (their context is in constant columns), and computes nothing a user could not get from
+that API; each takes ``ax=`` and returns its matplotlib Figure. docs/stability.md shows what
+each plot is for.
 """
+
+import math
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -12,13 +15,15 @@ import pandas as pd
 from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize, TwoSlopeNorm
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
+from . import stability
 from ._plotting import figure_and_axes
-from .stability import damping_ratio, modes, poles
+from .stability import damping_ratio
 from .vehicle_file import load_vehicle
 
-__all__ = ["critical_speed_sweep_plot", "damping_plot", "pole_locus_plot", "pole_map_plot",
-           "sensitivity_plot", "stability_map_plot"]
+__all__ = ["critical_speed_plot", "critical_speed_sweep_plot", "damping_plot",
+           "pole_locus_plot", "pole_map_plot", "sensitivity_plot", "stability_map_plot"]
 
 KMH = 3.6  # km/h per m/s
 _FOCUS_DAMPING = 0.5  # default view: the poles with a damping ratio below this
@@ -71,6 +76,7 @@ def _crossing_markers(ax, critical):
     crossing into Re s > 0 (the critical speed) starred and annotated, the others in the legend.
     """
     table = getattr(critical, "crossings", None)
+    table = None if table is None else table.to_pandas()
     rows = [] if table is None else list(table[table.frequency > 0].itertuples())
     for row in rows:
         if critical.status == "critical" and row.speed == critical.speed:
@@ -165,45 +171,71 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
     return fig
 
 
-def pole_map_plot(vehicle, v, ax=None, labels=3, **kwargs):
+def _frame(result):
+    """The DataFrame of a result (its ``to_pandas()``, context in constant columns) or the
+    DataFrame given (one read back from CSV)."""
+    return result if isinstance(result, pd.DataFrame) else result.to_pandas()
+
+
+def _complex(values):
+    """Complex poles from a column: as computed, or as text read back from CSV."""
+    return np.array([complex(str(v).replace(" ", "")) if isinstance(v, str) else complex(v)
+                     for v in values])
+
+
+def pole_map_plot(modes, v=None, ax=None, labels=3, **kwargs):
     """python-control's pole-zero plot of the vehicle at one speed, least damped modes named.
 
     Parameters
     ----------
-    vehicle : Vehicle or str
-        A Vehicle, a preset name or a TOML file path.
-    v : float
-        Forward speed [m/s], > 0.
+    modes : ModeTable or pandas.DataFrame or Vehicle or str
+        The modes at one speed (:func:`railss.modes`, or its ``to_pandas()`` read back from a
+        file, with the constant columns ``vehicle`` and ``speed`` [m/s]); or a vehicle (a
+        Vehicle, a preset name or a TOML file path), whose modes at ``v`` are computed.
+    v : float, optional
+        Forward speed [m/s], > 0: only with a vehicle.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on.
     labels : int
-        Name this many least damped oscillatory modes (from :func:`railss.modes`).
+        Name this many least damped oscillatory modes.
     **kwargs
         Passed to ``control.pole_zero_plot`` (``xlim`` [1/s], ``ylim`` [rad/s], ``grid``, ...);
         by default the view is the upper half-plane around the poles of damping ratio < 0.5.
 
     Returns
     -------
-    control.ControlPlot
+    matplotlib.figure.Figure
+        Every pole (a pair drawn at ``s`` and its conjugate).
     """
     import control
 
-    vehicle = load_vehicle(vehicle)
-    values = poles(vehicle, v)
+    if isinstance(modes, (pd.DataFrame, stability.ModeTable)):
+        if v is not None:
+            raise TypeError("pole_map_plot: v is the speed of a vehicle; a table of modes "
+                            "has its own")
+        table = _frame(modes)
+    else:
+        if v is None:
+            raise TypeError("pole_map_plot: give the modes (railss.modes) or a vehicle and "
+                            "a speed v [m/s]")
+        table = stability.modes(load_vehicle(modes), v).to_pandas()
+    name, speed = _context(table, "vehicle", ""), float(_context(table, "speed", math.nan))
+    upper = _complex(table["pole"])
+    values = np.concatenate([upper, upper[upper.imag > 0].conj()])
     data = control.PoleZeroData(values, np.array([], dtype=complex),
-                                sysname=f"{vehicle.name} at {v:g} m/s")
+                                sysname=f"{name} at {speed:g} m/s")
     default_x, default_y = _focus(values)
     kwargs.setdefault("xlim", default_x)
     kwargs.setdefault("ylim", (default_y[0], default_y[1] * 1.3))  # a band for the names
-    title = kwargs.pop("title", f"{vehicle.name}: poles at {_speed_text(float(v))}")
+    title = kwargs.pop("title", f"{name}: poles at {_speed_text(speed)}")
     if ax is None:
         _, ax = figure_and_axes(None, (8.0, 6.0))
-    cplt = control.pole_zero_plot(data, ax=ax, title=title, **kwargs)
+    control.pole_zero_plot(data, ax=ax, title=title, **kwargs)
     ax.set_title(title)
     ax.axvline(0.0, color="k", linewidth=0.8)
     ax.axhline(0.0, color="0.6", linewidth=0.6)
     ax.grid(True, alpha=0.3)
-    table = modes(vehicle, v)
+    table = table.assign(pole=upper)
     named = table[table.damped_frequency_hz > 0].nsmallest(labels, "damping_ratio")
     named = named.iloc[np.argsort(named.pole.to_numpy().real, kind="stable")]  # no crossings
     for k, (_, row) in enumerate(named.iterrows()):
@@ -214,7 +246,7 @@ def pole_map_plot(vehicle, v, ax=None, labels=3, **kwargs):
                     bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
     ax.set_xlabel("real part Re s [1/s]")
     ax.set_ylabel("imaginary part Im s [rad/s]")
-    return cplt
+    return ax.figure
 
 
 def damping_plot(locus, ax=None, max_damping=0.5):
@@ -277,16 +309,115 @@ def damping_plot(locus, ax=None, max_damping=0.5):
     return fig
 
 
+def critical_speed_plot(result, ax=None):
+    """The speed axis of a critical-speed search: every crossing of the imaginary axis marked
+    at its speed and frequency and labelled with its mode, the intervals of instability shaded.
+
+    Parameters
+    ----------
+    result : CriticalSpeed or CrossingTable or pandas.DataFrame
+        From :func:`railss.critical_speed` (its intervals of instability are shaded, its
+        critical speed starred), or the crossings alone: :func:`railss.hopf_crossings`, or
+        their ``to_pandas()`` read back from a file (context from the constant columns
+        ``vehicle``, ``v_min``, ``v_max`` [m/s] and ``method``). The crossings alone do not
+        say how many poles are unstable at ``v_min``, so nothing is shaded then.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Each crossing is one marker line of gid ``"crossing"`` (x: speed [m/s], y: frequency
+        [Hz]): a triangle up into Re s > 0 as the speed rises, down out of it, a star at the
+        critical speed.
+    """
+    critical = result if isinstance(result, stability.CriticalSpeed) else None
+    if critical is not None:
+        table = (pd.DataFrame(columns=["speed", "frequency", "direction", "mode", "kind"])
+                 if critical.crossings is None else critical.crossings.to_pandas())
+        vehicle, method = critical.vehicle or "", critical.method
+        v_min, v_max, intervals = critical.v_min, critical.v_max, critical.intervals
+    else:
+        table = _frame(result)
+        if not {"speed", "frequency", "direction", "mode"} <= set(table.columns):
+            raise ValueError("critical_speed_plot: give a CriticalSpeed (railss.critical_speed)"
+                             ", the crossings of railss.hopf_crossings or their to_pandas(); "
+                             f"got a table with columns {list(table.columns)}")
+        vehicle, method = _context(table, "vehicle", ""), _context(table, "method", "")
+        speeds = table["speed"].to_numpy(float)
+        v_min = float(_context(table, "v_min", speeds.min() if len(speeds) else 0.0))
+        v_max = float(_context(table, "v_max", speeds.max() if len(speeds) else 1.0))
+        intervals = None
+    fig, ax = figure_and_axes(ax, (9.5, 5.5))
+    handles = []
+    for start, end in intervals or ():
+        ax.axvspan(start, end, color="crimson", alpha=0.12, linewidth=0)
+    if intervals:
+        handles.append(Patch(color="crimson", alpha=0.12,
+                             label="unstable: a pole in Re s > 0"))
+    top = float(table["frequency"].max()) if len(table) else 0.0
+    first = (critical.speed if critical is not None and critical.status == "critical"
+             else None)
+    styles = {1: ("^", "crimson", "into Re s > 0 as the speed rises"),
+              -1: ("v", "seagreen", "out of Re s > 0 as the speed rises")}
+    shown = set()
+    for k, row in enumerate(table.itertuples()):
+        marker, colour, text = styles[1 if row.direction > 0 else -1]
+        star = first is not None and row.speed == first
+        ax.axvline(row.speed, color=colour, linestyle=":", linewidth=0.8, zorder=1)
+        line, = ax.plot([row.speed], [row.frequency], "*" if star else marker, color=colour,
+                        markersize=16 if star else 10, markeredgecolor="k", zorder=5,
+                        linestyle="")
+        line.set_gid("crossing")
+        if star:
+            handles.append(Line2D([], [], marker="*", color=colour, markeredgecolor="k",
+                                  markersize=12, linestyle="",
+                                  label=f"critical speed {_speed_text(row.speed)}"))
+        elif row.direction not in shown:
+            shown.add(row.direction)
+            handles.append(Line2D([], [], marker=marker, color=colour, markeredgecolor="k",
+                                  markersize=8, linestyle="", label=f"crossing {text}"))
+        kind = f"{row.frequency:.2f} Hz" if row.frequency > 0 else "real pole, 0 Hz"
+        right = row.speed > 0.5 * (v_min + v_max)  # the text on the side with room
+        ax.annotate(f"{row.mode}\n{kind}, {row.speed:.1f} m/s", (row.speed, row.frequency),
+                    xytext=(-8 if right else 8, 12 + 24 * (k % 4)), textcoords="offset points",
+                    ha="right" if right else "left", fontsize=8,
+                    bbox=dict(boxstyle="round", facecolor="white", alpha=0.85),
+                    arrowprops=dict(arrowstyle="-", color="0.5"))
+    if not len(table):
+        ax.text(0.5, 0.5, "no pole crosses the imaginary axis in the range",
+                transform=ax.transAxes, ha="center", va="center")
+    if intervals is None:
+        handles.append(Line2D([], [], linestyle="", label="crossings only: the intervals of "
+                              "instability\nneed the count of unstable poles, not shaded\n"
+                              "(railss.critical_speed shades them)"))
+    ax.set_xlim(v_min, v_max)
+    ax.set_ylim(0.0, 1.5 * top if top > 0 else 1.0)
+    ax.set_xlabel("speed [m/s]")
+    _kmh(ax, "x")
+    ax.set_ylabel("frequency of the crossing pole |Im s|/2\u03c0 [Hz]")
+    how = {"exact": "exact crossings", "grid": "grid search"}.get(method, method)
+    title = f"{vehicle}: crossings of the imaginary axis, {v_min:g}-{v_max:g} m/s"
+    title += f" ({how})" if how else ""
+    if critical is not None and critical.status != "critical":
+        title += ("\nstable over the whole range" if critical.status == "stable" else
+                  f"\nunstable already at {v_min:g} m/s ({critical.mode})")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    if handles:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    return fig
+
+
 def _context(table, key, default=None):
-    """What a table is about: its constant column ``key`` (so that a table read back from CSV
-    knows it, e.g. :attr:`railss.StabilityResults.sweep`), else ``table.attrs[key]`` (as the
-    API returns it), else ``default``."""
+    """What a table is about: its constant column ``key`` (a result's ``to_pandas()``, or
+    such a table read back from CSV), else ``default``."""
     if key in table.columns:
         values = pd.unique(table[key].dropna())
         if len(values) == 1:
             value = values[0]
             return value.item() if isinstance(value, np.generic) else value
-    return table.attrs.get(key, default)
+    return default
 
 
 def critical_speed_sweep_plot(sweep, ax=None):
@@ -294,11 +425,11 @@ def critical_speed_sweep_plot(sweep, ax=None):
 
     Parameters
     ----------
-    sweep : pandas.DataFrame
-        From :func:`railss.critical_speed_sweep`, or such a table read back from a file:
-        its ``parameter``, ``unit``, ``description``, ``vehicle``, ``v_min`` and ``v_max``
-        [m/s] are read from constant columns of those names when it has them, else from
-        ``attrs`` (the labels are left out where neither has them).
+    sweep : CriticalSpeedSweep or pandas.DataFrame
+        From :func:`railss.critical_speed_sweep`, or its ``to_pandas()`` read back from a
+        file: its ``parameter``, ``unit``, ``description``, ``vehicle``, ``v_min`` and
+        ``v_max`` [m/s] are read from constant columns of those names (the labels are left
+        out where it has none).
     ax : matplotlib.axes.Axes, optional
         Axes to draw on.
 
@@ -306,6 +437,7 @@ def critical_speed_sweep_plot(sweep, ax=None):
     -------
     matplotlib.figure.Figure
     """
+    sweep = _frame(sweep)
     fig, ax = figure_and_axes(ax, (8.0, 5.5))
     parameter, unit = _context(sweep, "parameter", "value"), _context(sweep, "unit", "")
     critical = sweep[sweep.status == "critical"]
@@ -338,8 +470,9 @@ def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
         Axes to draw on.
     quantity : {"min_damping", "max_real"}
         Fill with the least damping ratio [-] or the largest real part [1/s].
-    sweep : pandas.DataFrame, optional
-        A :func:`railss.critical_speed_sweep` over the same parameter, drawn as points.
+    sweep : CriticalSpeedSweep or pandas.DataFrame, optional
+        A :func:`railss.critical_speed_sweep` over the same parameter (or its
+        ``to_pandas()``), drawn as points.
 
     Returns
     -------
@@ -365,6 +498,7 @@ def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
     handles = [Line2D([], [], color="k", linewidth=1.8,
                       label="stability boundary (a pole on the imaginary axis)")]
     if sweep is not None:
+        sweep = _frame(sweep)
         points = sweep[sweep.status == "critical"]
         ax.plot(points.critical_speed, points.value, "o", color="gold", markeredgecolor="k",
                 markersize=4)
@@ -384,13 +518,11 @@ def sensitivity_plot(table, ax=None, top=12):
 
     Parameters
     ----------
-    table : pandas.DataFrame
-        From :func:`railss.sensitivity`, or such a table read back from a file: the baseline
-        critical speed [m/s] and the relative step [-] are read from constant columns
-        ``base_critical_speed`` and ``rel_step`` when it has them (as
-        :attr:`railss.StabilityResults.sensitivity` does), else from ``attrs``
-        (``critical_speed``, ``rel_step``); given one, the other follows from the columns
-        ``sensitivity = (plus - minus) / (2 rel_step base)``.
+    table : SensitivityTable or pandas.DataFrame
+        From :func:`railss.sensitivity`, or its ``to_pandas()`` read back from a file: the
+        baseline critical speed [m/s] and the relative step [-] are read from its constant
+        columns ``base_critical_speed`` and ``rel_step``; given one, the other follows from
+        the columns ``sensitivity = (plus - minus) / (2 rel_step base)``.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on.
     top : int
@@ -400,6 +532,7 @@ def sensitivity_plot(table, ax=None, top=12):
     -------
     matplotlib.figure.Figure
     """
+    table = _frame(table)
     rows = table.dropna(subset=["sensitivity"]).head(top).iloc[::-1]
     fig, ax = figure_and_axes(ax, (9.0, 0.45 * len(rows) + 2.0))
     base, step = _sensitivity_context(table)
@@ -426,7 +559,7 @@ def sensitivity_plot(table, ax=None, top=12):
 
 def _sensitivity_context(table):
     """``(baseline critical speed [m/s], relative step [-])`` of a sensitivity table."""
-    base = _context(table, "base_critical_speed", table.attrs.get("critical_speed"))
+    base = _context(table, "base_critical_speed")
     step = _context(table, "rel_step")
     rows = table.dropna(subset=["critical_speed_minus", "critical_speed_plus", "sensitivity"])
     rows = rows[rows.sensitivity != 0]
@@ -437,6 +570,6 @@ def _sensitivity_context(table):
         step = float(np.median(spread)) / base
     if base is None or step is None:
         raise ValueError("sensitivity_plot: the table has neither a base_critical_speed nor a "
-                         "rel_step column (nor attrs): give the table of railss.sensitivity, "
-                         "or add the column base_critical_speed [m/s]")
+                         "rel_step column: give the result of railss.sensitivity (or its "
+                         "to_pandas()), or add the column base_critical_speed [m/s]")
     return float(base), float(step)

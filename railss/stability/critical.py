@@ -15,7 +15,7 @@ from .. import _validate
 from ..config import defaults
 from ..model import linear_model
 from ..vehicle_file import load_vehicle
-from .crossings import crossing_table, exact_crossings, newton
+from .crossings import CROSSING_COLUMNS, CrossingTable, crossing_table, exact_crossings, newton
 from .labels import eigenpair_label
 from .spectrum import eigenpairs, growth_at, model_floor, off_axis_growth, unstable_count
 
@@ -56,7 +56,7 @@ class CriticalSpeed:
         ``"exact"``: every crossing in the range was found (:func:`hopf_crossings`), so the
         intervals are complete; ``"grid"``: a search on a grid of speeds, which can miss an
         interval narrower than its step.
-    crossings : pandas.DataFrame or None
+    crossings : CrossingTable or None
         The crossings the intervals were built from, as :func:`hopf_crossings` returns them
         (for the grid method: the sign changes it found and refined).
     """
@@ -72,7 +72,7 @@ class CriticalSpeed:
     n_solves: int
     mode: str | None = None
     method: str = "grid"
-    crossings: pd.DataFrame | None = dataclasses.field(default=None, compare=False, repr=False)
+    crossings: CrossingTable | None = dataclasses.field(default=None, compare=False, repr=False)
 
     def to_row(self, missing=math.nan):
         """The result as a table row: ``critical_speed`` [m/s], ``frequency`` [Hz],
@@ -91,9 +91,34 @@ class CriticalSpeed:
         out = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
         out["intervals"] = [list(interval) for interval in self.intervals]
         if self.crossings is not None:
-            table = self.crossings.drop(columns="pole")
+            table = self.crossings.to_pandas()[CROSSING_COLUMNS].drop(columns="pole")
             out["crossings"] = table.to_dict(orient="records")
         return out
+
+    #: The context columns of :meth:`to_pandas`, after those of :meth:`to_row`.
+    CONTEXT = ("vehicle", "v_min", "v_max", "method", "tol", "n_solves", "n_grid")
+
+    def to_pandas(self):
+        """The result as a one-row DataFrame that stands alone: the columns of
+        :meth:`to_row` (``critical_speed`` [m/s], ``frequency`` [Hz], ``wavelength`` [m] NaN
+        unless critical, ``mode``, ``status``), then the context ``vehicle``, ``v_min`` and
+        ``v_max`` [m/s], ``method``, ``tol`` [m/s], ``n_solves`` and ``n_grid`` (0 for the
+        exact method). The intervals and the crossings are in :meth:`to_dict` and
+        :attr:`crossings` (``crossings.to_pandas()``)."""
+        row = self.to_row()
+        row.update({key: getattr(self, key) for key in self.CONTEXT})
+        return pd.DataFrame([row])
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.stability_plot.critical_speed_plot`; returns its Figure."""
+        from ..stability_plot import critical_speed_plot
+
+        return critical_speed_plot(self, **kwargs)
+
+    @property
+    def vehicle(self):
+        """Name of the vehicle (that of :attr:`crossings`; None without them)."""
+        return None if self.crossings is None else self.crossings.vehicle
 
     def __str__(self):
         """The result in words, as ``railss critical-speed`` prints it."""
@@ -123,8 +148,9 @@ class CriticalSpeed:
 
     @property
     def n_grid(self):
-        """Number of grid speeds of a grid search (``attrs`` of :attr:`crossings`)."""
-        return int(self.crossings.attrs.get("n_grid", 0)) if self.crossings is not None else 0
+        """Number of grid speeds of a grid search (that of :attr:`crossings`); 0 for the exact
+        method."""
+        return int(self.crossings.n_grid or 0) if self.crossings is not None else 0
 
 
 def _method(method, model):
@@ -289,8 +315,7 @@ def _critical_grid(vehicle, model, v_min, v_max, tol, n_grid):
     # Pair the edges into instability intervals; the range ends close open ones.
     bounds = ([v_min] if unstable[0] else []) + edges + ([v_max] if unstable[-1] else [])
     intervals = tuple(zip(bounds[::2], bounds[1::2]))
-    table = crossing_table(rows, vehicle.name, v_min, v_max, "grid", n_solves)
-    table.attrs["n_grid"] = n_grid
+    table = crossing_table(rows, vehicle.name, v_min, v_max, "grid", n_solves, n_grid)
     common = dict(intervals=intervals, v_min=v_min, v_max=v_max, tol=tol, method="grid",
                   crossings=table)
     return _result(model, bool(unstable[0]), rows[0] if rows else None, n_solves, **common)

@@ -19,6 +19,7 @@ without moving the true eigenvalues (:func:`_pencil_eigenvalues`).
 :func:`exact_crossings` (every crossing of a LinearModel in a speed range), :func:`newton`,
 :func:`crossing_table` and the pencil functions are shared by the modules of this package and
 documented for tests and benchmarks; only :func:`hopf_crossings` is exported from ``railss``.
+Its result is a :class:`CrossingTable`.
 """
 
 import dataclasses
@@ -36,8 +37,10 @@ from ..model import linear_model
 from ..vehicle_file import load_vehicle
 from .labels import eigenpair_label
 from .spectrum import FLOOR
+from .tables import ResultTable
 
-__all__ = ["hopf_crossings", "exact_crossings", "crossing_table", "CROSSING_COLUMNS", "newton",
+__all__ = ["CrossingTable", "hopf_crossings", "exact_crossings", "crossing_table",
+           "CROSSING_COLUMNS", "newton",
            "Root", "transversal", "bialternate", "Pencil", "reduce", "candidates",
            "eig_with_derivative"]
 
@@ -414,14 +417,59 @@ def exact_crossings(model, v_min, v_max):
 CROSSING_COLUMNS = ["speed", "frequency", "direction", "mode", "kind", "pole", "rate"]
 
 
-def crossing_table(rows, vehicle, v_min, v_max, method, n_solves):
-    """The DataFrame of :func:`hopf_crossings` from its rows, ``vehicle`` (the name), the range
-    [m/s], ``method`` (``"exact"``, ``"grid"``) and the number of eigenvalue solves."""
+@dataclasses.dataclass(frozen=True, eq=False)
+class CrossingTable(ResultTable):
+    """The crossings of the imaginary axis in a speed range (:func:`hopf_crossings`, and
+    :attr:`railss.CriticalSpeed.crossings`).
+
+    Column access ``table["speed"]`` (a copy, ``pandas.Series``) and ``len(table)`` work on
+    the rows; for anything else DataFrame-like take :meth:`to_pandas`.
+
+    Columns, one row per crossing by speed: ``speed`` [m/s]; ``frequency`` ``|Im s| / 2 pi``
+    [Hz] (0 for a real pole); ``direction`` +1 into the right half-plane as the speed rises,
+    -1 out of it; ``mode``, the label (docs/stability.md); ``kind`` ``"hopf"`` (a pair) or
+    ``"real"``; ``pole`` ``s`` at that speed (``Im s >= 0``) [rad/s]; ``rate`` ``Re ds/dv``
+    [1/s per m/s].
+
+    Attributes
+    ----------
+    vehicle : str
+        Name of the vehicle.
+    v_min, v_max : float
+        The speed range searched [m/s].
+    method : {"exact", "grid"}
+        ``"exact"``: every crossing in the range; ``"grid"``: the sign changes a grid search
+        found and refined (:func:`railss.critical_speed`).
+    n_solves : int
+        Number of eigenvalue problems solved.
+    n_grid : int or None
+        Number of grid speeds of a grid search; None for the exact method.
+    """
+
+    vehicle: str
+    v_min: float
+    v_max: float
+    method: str
+    n_solves: int
+    n_grid: int | None = None
+    CONTEXT = ("vehicle", "v_min", "v_max", "method", "n_solves", "n_grid")
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.stability_plot.critical_speed_plot`; returns its Figure."""
+        from ..stability_plot import critical_speed_plot
+
+        return critical_speed_plot(self, **kwargs)
+
+
+def crossing_table(rows, vehicle, v_min, v_max, method, n_solves, n_grid=None):
+    """The :class:`CrossingTable` of :func:`hopf_crossings` from its rows, ``vehicle`` (the
+    name), the range [m/s], ``method`` (``"exact"``, ``"grid"``), the number of eigenvalue
+    solves and, for a grid search, the number of grid speeds."""
     table = pd.DataFrame(rows, columns=CROSSING_COLUMNS).astype(
         {"speed": float, "frequency": float, "direction": int, "rate": float})
-    table.attrs.update(vehicle=vehicle, v_min=float(v_min), v_max=float(v_max), method=method,
-                       n_solves=n_solves)
-    return table
+    return CrossingTable(table, vehicle=vehicle, v_min=float(v_min), v_max=float(v_max),
+                         method=method, n_solves=n_solves,
+                         n_grid=None if n_grid is None else int(n_grid))
 
 
 def hopf_crossings(vehicle, v_min=None, v_max=None):
@@ -452,19 +500,20 @@ def hopf_crossings(vehicle, v_min=None, v_max=None):
 
     Returns
     -------
-    pandas.DataFrame
+    CrossingTable
         One row per crossing, by speed: ``speed`` [m/s]; ``frequency`` ``|Im s| / 2 pi`` [Hz]
         (0 for a real pole); ``direction`` +1 into the right half-plane as the speed rises, -1
         out of it (the sign of ``Re ds/dv``); ``mode``, the label (docs/stability.md);
         ``kind`` ``"hopf"`` (a pair: the unstable count changes by 2) or ``"real"`` (by 1);
         ``pole`` ``s`` at that speed (``Im s >= 0``) [rad/s]; ``rate`` ``Re ds/dv`` [1/s per
-        m/s]. ``attrs`` holds ``vehicle``, ``v_min``, ``v_max``, ``method`` and ``n_solves``.
+        m/s]. ``vehicle``, ``v_min``, ``v_max``, ``method`` and ``n_solves`` are its
+        attributes, and constant columns of ``to_pandas()``.
 
     Examples
     --------
     >>> import railss
     >>> table = railss.hopf_crossings("seed", 1.0, 150.0)
-    >>> table.speed.round(2).tolist(), table.direction.tolist()
+    >>> table["speed"].round(2).tolist(), table["direction"].tolist()
     ([60.99, 67.62, 145.57], [1, 1, 1])
     """
     v_min = defaults["critical_speed.v_min"] if v_min is None else v_min

@@ -1,11 +1,13 @@
 """Mode labels: which bodies and motions a pole's eigenvector moves (docs/stability.md, "The
-labelling rule"), and :func:`modes`, the table of a vehicle's modes at one speed.
+labelling rule"), and :func:`modes`, the table of a vehicle's modes at one speed, and its
+result :class:`ModeTable`.
 
 :func:`mode_label` (the rule on an eigenvector's energy shares), :func:`internal_label` (a yaw
 damper stroke's own mode) and :func:`eigenpair_label` (both, for one eigenpair) are shared by
 the modules of this package; they are not exported from ``railss``.
 """
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -15,8 +17,9 @@ from .. import _validate
 from ..model import linear_model
 from ..vehicle_file import load_vehicle
 from .spectrum import damping_ratio, eigenpairs
+from .tables import ResultTable
 
-__all__ = ["modes", "mode_label", "internal_label", "eigenpair_label"]
+__all__ = ["ModeTable", "modes", "mode_label", "internal_label", "eigenpair_label"]
 
 #: Thresholds of the mode-labelling rule (docs/stability.md, "The labelling rule").
 SWAY_SHARE = 0.2          # carbody lateral and roll each >= this share of the carbody energy
@@ -157,6 +160,38 @@ def _mode_rows(model, values, vectors):
     return rows
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class ModeTable(ResultTable):
+    """The modes of a vehicle at one speed (:func:`modes`).
+
+    Column access ``table["label"]`` (a copy, ``pandas.Series``) and ``len(table)`` work on
+    the rows; for anything else DataFrame-like take :meth:`to_pandas`.
+
+    Columns: ``pole`` (complex) [rad/s]; ``frequency_hz``, the natural frequency ``|s|/2pi``
+    [Hz]; ``damped_frequency_hz``, ``Im(s)/2pi`` [Hz]; ``damping_ratio`` ``-Re(s)/|s|`` [-];
+    ``label``; ``share_carbody``, ``share_bogies``, ``share_wheelsets``, the kinetic energy
+    shares of the bodies [-]; ``dominant``, the coordinate with the largest share, and
+    ``dominant_share`` [-].
+
+    Attributes
+    ----------
+    vehicle : str
+        Name of the vehicle.
+    speed : float
+        The forward speed [m/s].
+    """
+
+    vehicle: str
+    speed: float
+    CONTEXT = ("vehicle", "speed")
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.stability_plot.pole_map_plot`; returns its Figure."""
+        from ..stability_plot import pole_map_plot
+
+        return pole_map_plot(self, **kwargs)
+
+
 def modes(vehicle, v):
     """The modes of the vehicle at one speed: frequency, damping and a label for each pole.
 
@@ -174,18 +209,16 @@ def modes(vehicle, v):
 
     Returns
     -------
-    pandas.DataFrame
-        Columns ``pole`` (complex) [rad/s]; ``frequency_hz``, the natural frequency ``|s|/2pi``
-        [Hz]; ``damped_frequency_hz``, ``Im(s)/2pi`` [Hz]; ``damping_ratio`` ``-Re(s)/|s|``
-        [-]; ``label``; ``share_carbody``, ``share_bogies``, ``share_wheelsets``, the kinetic
-        energy shares of the bodies [-]; ``dominant``, the coordinate with the largest share,
-        and ``dominant_share`` [-]. ``attrs`` holds ``vehicle`` and ``speed``.
+    ModeTable
+        One row per mode, sorted by natural frequency (the columns in :class:`ModeTable`);
+        ``vehicle`` and ``speed`` [m/s] are its attributes, and constant columns of
+        ``to_pandas()``.
 
     Examples
     --------
     >>> import railss
     >>> table = railss.modes("seed", 61.0)
-    >>> table.loc[table.damping_ratio.idxmin(), "label"]
+    >>> table["label"][table["damping_ratio"].idxmin()]
     'bogie hunting, in phase'
     """
     vehicle = load_vehicle(vehicle)
@@ -199,5 +232,4 @@ def modes(vehicle, v):
     table.insert(2, "damped_frequency_hz", s.imag / (2 * np.pi))
     table.insert(3, "damping_ratio", damping_ratio(s))
     table = table.sort_values(["frequency_hz", "damping_ratio"], ignore_index=True)
-    table.attrs.update(vehicle=vehicle.name, speed=speed)
-    return table
+    return ModeTable(table, vehicle=vehicle.name, speed=speed)

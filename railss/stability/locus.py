@@ -95,8 +95,11 @@ class PoleLocus:
                                     gains=self.speeds, loci=self.poles,
                                     sysname=f"{self.vehicle} over speed", sort_loci=False)
 
-    def to_frame(self):
-        """The locus as a long DataFrame: one row per (speed, branch)."""
+    def to_pandas(self):
+        """The locus as a long DataFrame that stands alone: one row per (speed, branch) with
+        ``speed`` [m/s], ``branch``, ``label``, ``pole`` [rad/s], ``frequency_hz`` [Hz] and
+        ``damping_ratio`` [-], then ``vehicle`` as a constant column (the critical speed is
+        :attr:`critical`'s ``to_pandas()``)."""
         n_speeds, n_branches = self.poles.shape
         return pd.DataFrame({
             "speed": np.repeat(self.speeds, n_branches),
@@ -104,7 +107,11 @@ class PoleLocus:
             "label": np.tile(np.array(self.labels, dtype=object), n_speeds),
             "pole": self.poles.ravel(),
             "frequency_hz": self.frequency_hz.ravel(),
-            "damping_ratio": self.damping_ratio.ravel()})
+            "damping_ratio": self.damping_ratio.ravel(), "vehicle": self.vehicle})
+
+    def to_frame(self):
+        """The same as :meth:`to_pandas` (the older name)."""
+        return self.to_pandas()
 
     def plot(self, **kwargs):
         """Plot with :func:`railss.stability_plot.pole_locus_plot`; returns its Figure."""

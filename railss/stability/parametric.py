@@ -3,6 +3,8 @@ over one parameter (:func:`critical_speed_sweep`) or over the amplitude-dependen
 conicity (:func:`critical_speed_amplitude`, docs/contact.md section 6), the stability map over
 (parameter x speed), the parameter value giving a wanted critical speed
 (:func:`solve_parameter`) and the elasticities of the critical speed (:func:`sensitivity`).
+Their results: :class:`CriticalSpeedSweep`, :class:`AmplitudeSweep`, :class:`StabilityMap` and
+:class:`SensitivityTable`.
 """
 
 import dataclasses
@@ -19,8 +21,10 @@ from ..vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, parameter_names
 from ..vehicle_file import load_vehicle
 from .critical import critical_speed
 from .spectrum import damping_ratio, max_growth, origin_floor
+from .tables import ResultTable
 
-__all__ = ["critical_speed_sweep", "critical_speed_amplitude", "StabilityMap", "stability_map",
+__all__ = ["CriticalSpeedSweep", "AmplitudeSweep", "StabilityMap", "SensitivityTable",
+           "critical_speed_sweep", "critical_speed_amplitude", "stability_map",
            "solve_parameter", "sensitivity"]
 
 #: Largest number of state matrices eigen-solved in one batched call of :func:`stability_map`.
@@ -38,6 +42,46 @@ def _with(vehicle, names, value):
 def _describe(names):
     """``name`` or ``name1=name2``, its unit and meaning, for messages and plot labels."""
     return "=".join(names), PARAMETER_UNITS[names[0]], _DESCRIPTIONS[names[0]]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class CriticalSpeedSweep(ResultTable):
+    """The critical speed over the values of one parameter (:func:`critical_speed_sweep`).
+
+    Column access ``sweep["critical_speed"]`` (a copy, ``pandas.Series``) and ``len(sweep)``
+    work on the rows; for anything else DataFrame-like take :meth:`to_pandas`.
+
+    Columns: ``value`` (in ``unit``); ``critical_speed`` [m/s], ``frequency`` [Hz] and
+    ``wavelength`` [m] (NaN unless the status is ``"critical"``); ``mode``; ``status``.
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter name (``"k_px=k_py"`` for several set together).
+    unit : str
+        Its unit.
+    description : str
+        What it is (:data:`railss.vehicle.PARAMETER_GROUPS`).
+    vehicle : str
+        Name of the vehicle.
+    v_min, v_max : float or None
+        The speed range searched [m/s] (None for a sweep over no values).
+    """
+
+    parameter: str
+    unit: str
+    description: str
+    vehicle: str
+    v_min: float | None = None
+    v_max: float | None = None
+    CONTEXT = ("parameter", "unit", "description", "vehicle", "v_min", "v_max")
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.stability_plot.critical_speed_sweep_plot`; returns its
+        Figure."""
+        from ..stability_plot import critical_speed_sweep_plot
+
+        return critical_speed_sweep_plot(self, **kwargs)
 
 
 def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
@@ -64,16 +108,17 @@ def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
 
     Returns
     -------
-    pandas.DataFrame
+    CriticalSpeedSweep
         Columns ``value``; ``critical_speed`` [m/s] and ``frequency`` [Hz] and ``wavelength``
-        [m] (NaN unless the status is ``"critical"``); ``mode``; ``status``. ``attrs`` holds
-        ``parameter``, ``unit``, ``description``, ``vehicle``, ``v_min`` and ``v_max`` [m/s].
+        [m] (NaN unless the status is ``"critical"``); ``mode``; ``status``. ``parameter``,
+        ``unit``, ``description``, ``vehicle``, ``v_min`` and ``v_max`` [m/s] are its
+        attributes, and constant columns of ``to_pandas()``.
 
     Examples
     --------
     >>> import railss
     >>> sweep = railss.critical_speed_sweep("seed", "gamma", [0.02, 0.04, 0.1])
-    >>> sweep.critical_speed.round(1).tolist()
+    >>> sweep["critical_speed"].round(1).tolist()
     [88.9, 61.0, 37.7]
     """
     vehicle = load_vehicle(vehicle)
@@ -87,10 +132,9 @@ def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
     table = pd.DataFrame(rows, columns=["value", "critical_speed", "frequency", "wavelength",
                                         "mode", "status"])
     name, unit, description = _describe(names)
-    table.attrs.update(parameter=name, unit=unit, description=description, vehicle=vehicle.name)
-    if result is not None:
-        table.attrs.update(v_min=result.v_min, v_max=result.v_max)
-    return table
+    speeds = {} if result is None else {"v_min": result.v_min, "v_max": result.v_max}
+    return CriticalSpeedSweep(table, parameter=name, unit=unit, description=description,
+                              vehicle=vehicle.name, **speeds)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -136,13 +180,22 @@ class StabilityMap:
         """Boolean grid: True where a pole is in the right half-plane."""
         return self.growth > 0
 
-    def to_frame(self):
-        """A long DataFrame: one row per (value, speed)."""
+    def to_pandas(self):
+        """A long DataFrame that stands alone: one row per (value, speed) with ``value``,
+        ``speed`` [m/s], ``max_real`` [1/s], ``min_damping`` [-] and ``unstable``, then the
+        context ``vehicle``, ``parameter``, ``unit`` and ``description`` as constant
+        columns."""
         value, speed = np.meshgrid(self.values, self.speeds, indexing="ij")
         return pd.DataFrame({"value": value.ravel(), "speed": speed.ravel(),
                              "max_real": self.max_real.ravel(),
                              "min_damping": self.min_damping.ravel(),
-                             "unstable": self.unstable.ravel()})
+                             "unstable": self.unstable.ravel(), "vehicle": self.vehicle,
+                             "parameter": self.parameter, "unit": self.unit,
+                             "description": self.description})
+
+    def to_frame(self):
+        """The same as :meth:`to_pandas` (the older name)."""
+        return self.to_pandas()
 
     def plot(self, **kwargs):
         """Plot with :func:`railss.stability_plot.stability_map_plot`; returns its Figure."""
@@ -293,6 +346,39 @@ def solve_parameter(vehicle, parameter, critical_speed, bracket=None, tol=1e-3, 
                            xtol=1e-12 * max(abs(low), abs(high)), rtol=1e-7)
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class SensitivityTable(ResultTable):
+    """The elasticities of the critical speed (:func:`sensitivity`).
+
+    Column access ``table["sensitivity"]`` (a copy, ``pandas.Series``) and ``len(table)``
+    work on the rows; for anything else DataFrame-like take :meth:`to_pandas`.
+
+    Columns: ``parameter``, ``value`` (its unit), ``unit``, ``description``,
+    ``critical_speed_minus`` and ``critical_speed_plus`` [m/s] (at ``p (1 -+ h)``, NaN when
+    not critical) and ``sensitivity`` [-], by ``|sensitivity|``, largest first.
+
+    Attributes
+    ----------
+    vehicle : str
+        Name of the vehicle.
+    base_critical_speed : float
+        The vehicle's own critical speed ``v_cr(p)`` [m/s].
+    rel_step : float
+        The relative step ``h`` [-].
+    """
+
+    vehicle: str
+    base_critical_speed: float
+    rel_step: float
+    CONTEXT = ("vehicle", "base_critical_speed", "rel_step")
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.stability_plot.sensitivity_plot`; returns its Figure."""
+        from ..stability_plot import sensitivity_plot
+
+        return sensitivity_plot(self, **kwargs)
+
+
 def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=False, **kwargs):
     """Relative change of the critical speed per relative change of each parameter.
 
@@ -320,11 +406,12 @@ def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=Fals
 
     Returns
     -------
-    pandas.DataFrame
+    SensitivityTable
         Columns ``parameter``, ``value`` (its unit), ``unit``, ``description``,
         ``critical_speed_minus`` and ``critical_speed_plus`` [m/s] (at ``p (1 -+ h)``, NaN
         when not critical) and ``sensitivity`` [-], sorted by ``|sensitivity|``, largest
-        first. ``attrs`` holds ``vehicle``, ``critical_speed`` [m/s] and ``rel_step``.
+        first. ``vehicle``, ``base_critical_speed`` [m/s] (``v_cr(p)``) and ``rel_step`` are
+        its attributes, and constant columns of ``to_pandas()``.
 
     Raises
     ------
@@ -364,8 +451,60 @@ def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=Fals
     table = pd.DataFrame(rows)
     table = table.iloc[np.argsort(-table["sensitivity"].abs().fillna(-1).to_numpy(),
                                   kind="stable")].reset_index(drop=True)
-    table.attrs.update(vehicle=vehicle.name, critical_speed=base.speed, rel_step=rel_step)
-    return table
+    return SensitivityTable(table, vehicle=vehicle.name, base_critical_speed=base.speed,
+                            rel_step=rel_step)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class AmplitudeSweep(ResultTable):
+    """The critical speed at the equivalent conicity of each wheelset amplitude
+    (:func:`critical_speed_amplitude`).
+
+    Column access ``table["critical_speed"]`` (a copy, ``pandas.Series``) and ``len(table)``
+    work on the rows; for anything else DataFrame-like take :meth:`to_pandas`.
+
+    Columns (units in :attr:`UNITS`): ``amplitude`` [m], ``conicity`` [-], ``critical_speed``
+    [m/s], ``frequency`` [Hz], ``mode``, ``status`` (NaN where the conicity is).
+
+    Attributes
+    ----------
+    vehicle : str
+        Name of the vehicle.
+    v_min, v_max : float or None
+        The speed range searched [m/s] (None when no amplitude has a conicity).
+    wheel, rail : str or None
+        The profiles of the conicity, when it names them.
+    """
+
+    vehicle: str
+    v_min: float | None = None
+    v_max: float | None = None
+    wheel: str | None = None
+    rail: str | None = None
+    CONTEXT = ("vehicle", "v_min", "v_max", "wheel", "rail")
+    #: The units of the columns.
+    UNITS = {"amplitude": "m", "conicity": "-", "critical_speed": "m/s", "frequency": "Hz"}
+
+    def plot(self, **kwargs):
+        """Plot with :func:`railss.contact_plot.critical_speed_amplitude_plot`; returns its
+        Figure."""
+        from ..contact_plot import critical_speed_amplitude_plot
+
+        return critical_speed_amplitude_plot(self, **kwargs)
+
+
+def _profile_name(conicity, key):
+    """``wheel`` or ``rail`` of an equivalent-conicity result: its attribute, or a constant
+    column of a DataFrame, or (a DataFrame of railss.equivalent_conicity before it became a
+    result object) its ``attrs``; else None."""
+    value = getattr(conicity, key, None)
+    if isinstance(value, str):
+        return value
+    if isinstance(conicity, pd.DataFrame):
+        if key in conicity.columns and conicity[key].nunique() == 1:
+            return str(conicity[key].iloc[0])
+        return conicity.attrs.get(key)  # the contact results' convention until they change
+    return None
 
 
 def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
@@ -379,9 +518,10 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
     ----------
     vehicle : Vehicle or str
         The vehicle (its other parameters unchanged).
-    conicity : pandas.DataFrame
+    conicity : equivalent-conicity result or pandas.DataFrame
         From :func:`railss.equivalent_conicity` (rows with NaN conicity are kept, with NaN
-        speeds).
+        speeds): its ``amplitude`` [m] and ``conicity`` [-] columns, and ``wheel`` and
+        ``rail`` when it names them.
     progress : bool or None
         A progress bar on stderr: True always, False (default) never, None only on a
         terminal.
@@ -390,9 +530,10 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
 
     Returns
     -------
-    pandas.DataFrame
+    AmplitudeSweep
         ``amplitude`` [m], ``conicity`` [-], ``critical_speed`` [m/s], ``frequency`` [Hz],
-        ``mode``, ``status``.
+        ``mode``, ``status``; ``vehicle``, ``v_min``, ``v_max`` [m/s], ``wheel`` and ``rail``
+        are its attributes, and constant columns of ``to_pandas()``.
     """
     vehicle = load_vehicle(vehicle)
     values = conicity["conicity"].to_numpy(float)
@@ -405,7 +546,6 @@ def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
                        else float)
         full[finite] = sweep[column].to_numpy()
         table[column] = full
-    table.attrs.update(sweep.attrs, units={"amplitude": "m", "conicity": "-",
-                                           "critical_speed": "m/s", "frequency": "Hz"})
-    table.attrs.update({k: conicity.attrs[k] for k in ("wheel", "rail") if k in conicity.attrs})
-    return table
+    return AmplitudeSweep(table, vehicle=vehicle.name, v_min=sweep.v_min, v_max=sweep.v_max,
+                          wheel=_profile_name(conicity, "wheel"),
+                          rail=_profile_name(conicity, "rail"))

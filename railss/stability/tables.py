@@ -1,0 +1,44 @@
+"""The common part of the package's table results (python-control's convention): a frozen
+dataclass whose context (vehicle, speed range, parameter, ...) is its attributes, with
+``to_pandas()``, a stand-alone DataFrame with that context as constant columns, and column
+access ``result["column"]`` and ``len(result)`` on the rows, nothing else DataFrame-like.
+
+:class:`ResultTable` is shared by the modules of this package; it is not exported from
+``railss``.
+"""
+
+import dataclasses
+import typing
+
+import pandas as pd
+
+__all__ = ["ResultTable"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ResultTable:
+    """Rows of a result and its context.
+
+    A subclass lists in ``CONTEXT`` the names of its attributes that :meth:`to_pandas` writes
+    as constant columns (after the rows' own columns), so that a copy read back from CSV
+    knows what it is about.
+    """
+
+    _rows: pd.DataFrame = dataclasses.field(repr=False)
+    CONTEXT: typing.ClassVar[tuple] = ()
+
+    def __getitem__(self, column):
+        """A copy of one column of the rows (``pandas.Series``)."""
+        return self._rows[column].copy()
+
+    def __len__(self):
+        """The number of rows."""
+        return len(self._rows)
+
+    def to_pandas(self):
+        """A new DataFrame that stands alone: the rows, then the context as constant
+        columns (``CONTEXT``); no ``DataFrame.attrs``."""
+        table = self._rows.copy()
+        for key in self.CONTEXT:
+            table[key] = getattr(self, key)
+        return table
