@@ -99,7 +99,7 @@ def _cmd_locus(args):
                          f"{args.v_max:g}, {args.n_speeds}")
     locus = pole_locus(load_vehicle(args.vehicle), _speeds(args))
     if args.csv:
-        _files.write_csv(locus.to_frame(), args.csv, index=False)
+        _files.write_csv(locus.to_pandas(), args.csv, index=False)
     _save(_figure_of(pole_locus_plot(locus)), args.out)
     return 0
 
@@ -107,27 +107,29 @@ def _cmd_locus(args):
 def _cmd_sweep(args):
     from .stability_plot import critical_speed_sweep_plot
     vehicle = load_vehicle(args.vehicle)
-    table = critical_speed_sweep(vehicle, tuple(args.parameter.split("=")), args.values,
+    sweep = critical_speed_sweep(vehicle, tuple(args.parameter.split("=")), args.values,
                                  progress=None if not args.quiet else False, v_min=args.v_min, v_max=args.v_max)
+    table = sweep.to_pandas()  # the context as columns: the file says what it is
     if args.out:
         _files.write_csv(table, args.out, index=False)
     else:
         print(table.to_csv(index=False), end="")
     if args.plot:
-        _save(_figure_of(critical_speed_sweep_plot(table)), args.plot)
+        _save(critical_speed_sweep_plot(sweep), args.plot)
     return 0
 
 
 def _cmd_modes(args):
-    table = modes(load_vehicle(args.vehicle), args.speed)
+    result = modes(load_vehicle(args.vehicle), args.speed)
+    table = result.to_pandas()
     if not args.all:
         table = table[table["damping_ratio"] < 1.0]  # oscillatory modes only
     columns = ["frequency_hz", "damping_ratio", "label", "dominant", "dominant_share"]
     if args.json:
         print(table[columns].to_json(orient="records", indent=2))
     else:
-        print(f"modes of {table.attrs['vehicle']} at {table.attrs['speed']:g} m/s "
-              f"({table.attrs['speed'] * 3.6:.1f} km/h)")
+        print(f"modes of {result.vehicle} at {result.speed:g} m/s "
+              f"({result.speed * 3.6:.1f} km/h)")
         print(table[columns].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
     return 0
 

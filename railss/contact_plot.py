@@ -110,8 +110,9 @@ def critical_speed_amplitude_plot(table, ax=None, v_linear=None):
 
     Parameters
     ----------
-    table : pandas.DataFrame
-        From :func:`railss.critical_speed_amplitude`.
+    table : AmplitudeSweep or pandas.DataFrame
+        From :func:`railss.critical_speed_amplitude`, or its ``to_pandas()`` read back from a
+        file (the title's ``vehicle``, ``wheel`` and ``rail`` from its constant columns).
     ax : matplotlib.axes.Axes, optional
     v_linear : float, optional
         The vehicle's own linear critical speed [m/s] (at its ``gamma``), drawn as the
@@ -121,6 +122,13 @@ def critical_speed_amplitude_plot(table, ax=None, v_linear=None):
     -------
     matplotlib.figure.Figure
     """
+    if hasattr(table, "to_pandas"):  # the result, not a DataFrame read back from CSV
+        table = table.to_pandas()
+
+    def context(key):  # a constant column of to_pandas(), else ""
+        values = table[key].dropna().unique() if key in table.columns else ()
+        return str(values[0]) if len(values) == 1 else ""
+
     fig, ax = figure_and_axes(ax, (8.0, 5.0))
     ok = table["status"] == "critical"
     speed = table["critical_speed"][ok].astype(float)
@@ -138,9 +146,8 @@ def critical_speed_amplitude_plot(table, ax=None, v_linear=None):
     top = ax.secondary_xaxis("top", functions=(lambda v: v * KMH, lambda k: k / KMH))
     top.set_xlabel("critical speed [km/h]")
     ax.set_ylabel("wheelset lateral amplitude [mm]")
-    ax.set_title(f"{table.attrs.get('vehicle', '')}: critical speed versus amplitude "
-                 f"({table.attrs.get('wheel', '')} / {table.attrs.get('rail', '')})",
-                 fontsize=10)
+    ax.set_title(f"{context('vehicle')}: critical speed versus amplitude "
+                 f"({context('wheel')} / {context('rail')})", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=9)
     return fig

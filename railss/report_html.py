@@ -235,7 +235,7 @@ def _pole_locus(results):
         _Figure("pole_locus", "Poles versus speed, coloured by speed; the star marks the "
                 "crossing into the right half-plane.",
                 stability_plot.pole_locus_plot(results.locus), ("pole_locus",)),
-        _Data("pole_locus", results.locus.to_frame())])
+        _Data("pole_locus", results.locus.to_pandas())])
 
 
 def _damping(results):
@@ -250,11 +250,17 @@ def _speed_name(v):
     return f"{v:.2f}".rstrip("0").rstrip(".").replace(".", "p") + "mps"
 
 
+def _frame(result):
+    """A result's stand-alone DataFrame (``to_pandas()``: context as constant columns), or the
+    DataFrame given."""
+    return result.to_pandas() if hasattr(result, "to_pandas") else result
+
+
 def _mode_tables(results):
     shown = defaults["report.n_modes_shown"]
     parts = [_Text("modes", {"shown": shown, **_no_critical(results)})]
     for v in results.mode_speeds:
-        table = results.modes[v]
+        table = _frame(results.modes[v])
         least = table.nsmallest(shown, "damping_ratio")
         view = pd.DataFrame({
             "mode": least["label"], "damped frequency [Hz]": least["damped_frequency_hz"],
@@ -271,7 +277,7 @@ def _mode_tables(results):
 
 
 def _conicity(results):
-    sweep, conicities = results.sweep, results.study.conicities
+    sweep, conicities = _frame(results.sweep), results.study.conicities
     counts = sweep["status"].value_counts()
     missing = [(status, int(n)) for status, n in counts.items() if status != "critical"]
     return _Section("conicity", "Critical speed versus conicity", [
@@ -296,15 +302,14 @@ def _map(results):
         _Figure("stability_map", "Least damping ratio over speed and conicity; unstable where "
                 "red.", stability_plot.stability_map_plot(smap, sweep=results.sweep),
                 ("stability_map", "critical_speed_vs_conicity")),
-        _Data("stability_map", smap.to_frame())])
+        _Data("stability_map", smap.to_pandas())])
 
 
 def _sensitivity(results):
-    table = results.sensitivity
-    if table is None:
+    if results.sensitivity is None:
         return _Section("sensitivity", "Sensitivity of the critical speed",
                         [_Text("sensitivity", {"step": None})])
-    shown = defaults["report.n_sensitivity_shown"]
+    table, shown = _frame(results.sensitivity), defaults["report.n_sensitivity_shown"]
     return _Section("sensitivity", "Sensitivity of the critical speed", [
         _Text("sensitivity", {"step": float(table["rel_step"].iloc[0]), "shown": shown}),
         _Figure("sensitivity", "Tornado chart of the critical speed's sensitivity.",
@@ -405,7 +410,7 @@ def _ride(results):
 def _contact(results):
     """The contact from the vehicle's wheel/rail pair, or None (no section) without one."""
     geometry, conicity, speeds = (results.contact_geometry, results.contact_conicity,
-                                  results.contact_critical_speed)
+                                  _frame(results.contact_critical_speed))
     if geometry is None:
         return None
     vehicle, pair = results.vehicle, results.vehicle.contact_pair

@@ -115,20 +115,21 @@ class StabilityResults:
         :func:`railss.critical_speed` over the study's speed range [m/s].
     locus : PoleLocus
         :func:`railss.pole_locus` over ``study.speeds`` [m/s]; poles [1/s].
-    modes : dict of float to pandas.DataFrame
+    modes : dict of float to ModeTable
         :func:`railss.modes` at each of ``mode_speeds``, keyed by speed [m/s].
-    sweep : pandas.DataFrame
+    sweep : CriticalSpeedSweep
         :func:`railss.critical_speed_sweep` over ``study.conicities`` ("gamma"): ``value``
         [-], ``critical_speed`` [m/s], ``frequency`` [Hz], ``wavelength`` [m], ``mode``,
-        ``status``; and its context as columns (constant), so that a copy read back from CSV
-        plots as it is: ``parameter``, ``unit``, ``description``, ``vehicle``, ``v_min``,
-        ``v_max`` [m/s].
+        ``status``; its ``to_pandas()`` has the context as constant columns, so that a copy
+        read back from CSV plots as it is: ``parameter``, ``unit``, ``description``,
+        ``vehicle``, ``v_min``, ``v_max`` [m/s].
     stability_map : StabilityMap
         :func:`railss.stability_map` over ``study.speeds`` x ``study.conicities``.
-    sensitivity : pandas.DataFrame or None
-        :func:`railss.sensitivity` (elasticities [-], critical speeds [m/s]) with the columns
-        ``base_critical_speed`` [m/s] and ``rel_step`` [-]; None when the vehicle has no
-        critical speed in the range (the sensitivity is then undefined).
+    sensitivity : SensitivityTable or None
+        :func:`railss.sensitivity` (elasticities [-], critical speeds [m/s]; its
+        ``to_pandas()`` has the columns ``vehicle``, ``base_critical_speed`` [m/s] and
+        ``rel_step`` [-]); None when the vehicle has no critical speed in the range (the
+        sensitivity is then undefined).
     frequency_responses : dict of float to control.FrequencyResponseData
         :func:`railss.frequency_response` (track input, every wheelset and carbody output the
         layout has, per metre of track) at each of ``bode_speeds``, keyed by speed [m/s];
@@ -163,7 +164,7 @@ class StabilityResults:
         :func:`railss.equivalent_conicity` of that geometry at ``study.contact_amplitudes``:
         ``amplitude`` [m], ``conicity`` and ``conicity_regression`` [-], ``centre`` [m],
         ``wavelength`` [m]; NaN beyond the flange or the table. None without a pair.
-    contact_critical_speed : pandas.DataFrame or None
+    contact_critical_speed : AmplitudeSweep or None
         :func:`railss.critical_speed_amplitude` on that conicity over the study's speed range:
         ``amplitude`` [m], ``conicity`` [-], ``critical_speed`` [m/s], ``frequency`` [Hz],
         ``mode``, ``status``. None without a pair.
@@ -173,9 +174,9 @@ class StabilityResults:
     critical_speed: object
     locus: object
     modes: dict
-    sweep: pd.DataFrame
+    sweep: object
     stability_map: object
-    sensitivity: pd.DataFrame | None
+    sensitivity: object
     frequency_responses: dict
     time_responses: dict
     ride: pd.DataFrame | None
@@ -187,7 +188,7 @@ class StabilityResults:
     elapsed: float = math.nan
     contact_geometry: pd.DataFrame | None = None
     contact_conicity: pd.DataFrame | None = None
-    contact_critical_speed: pd.DataFrame | None = None
+    contact_critical_speed: object = None
 
     @property
     def vehicle(self):
@@ -393,17 +394,12 @@ class StabilityStudy:
             locus = pole_locus(vehicle, self.speeds)
             next_step()
             sweep = critical_speed_sweep(vehicle, "gamma", self.conicities, v_min=lo, v_max=hi)
-            sweep = sweep.assign(**{k: sweep.attrs[k] for k in
-                                    ("parameter", "unit", "description", "vehicle",
-                                                 "v_min", "v_max")})
             next_step()
             smap = stability_map(vehicle, self.speeds, "gamma", self.conicities)
             next_step()
             table = None
             if critical.status == "critical":
                 table = sensitivity(vehicle, self.sensitivity_parameters, v_min=lo, v_max=hi)
-                table = table.assign(base_critical_speed=table.attrs["critical_speed"],
-                                     rel_step=table.attrs["rel_step"])
 
             policy = dict((v, where) for v, where in self.default_mode_speeds(critical))
             mode_speeds = self.mode_speeds or tuple(policy)
