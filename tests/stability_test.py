@@ -189,7 +189,9 @@ def test_locus_needs_increasing_speeds(seed):
 
 # -- modes ------------------------------------------------------------------------------------
 def test_mode_table_of_the_seed_at_the_critical_speed(seed):
-    table = railss.modes(seed, 61.0)
+    result = railss.modes(seed, 61.0)
+    assert (result.vehicle, result.speed) == ("seed", 61.0)
+    table = result.to_pandas()
     values = railss.poles(seed, 61.0)
     assert len(table) == np.count_nonzero(values.imag >= 0), "one row per pole with Im >= 0"
     assert {"pole", "frequency_hz", "damped_frequency_hz", "damping_ratio", "label",
@@ -203,13 +205,14 @@ def test_mode_table_of_the_seed_at_the_critical_speed(seed):
     assert least.damped_frequency_hz == pytest.approx(3.19, abs=0.01)
     lowest = table.iloc[0]  # the carbody on its secondary springs, y_c only
     assert lowest.label == "carbody lateral" and lowest.dominant == "y_c"
-    assert table.attrs == {"vehicle": "seed", "speed": 61.0}
+    assert not table.attrs and set(table["vehicle"]) == {"seed"} and set(table["speed"]) == {61.0}
+    assert len(result) == len(table) and result["label"].equals(table["label"])
 
 
 def test_free_wheelset_kinematic_mode_is_wheelset_hunting_at_the_klingel_frequency(seed):
     free = seed.replace(layout="wheelset", k_px=0.0, k_py=0.0)
     v = 2.0
-    table = railss.modes(free, v)
+    table = railss.modes(free, v).to_pandas()
     kinematic = table[table.damped_frequency_hz > 0].iloc[0]
     assert kinematic.label == "wheelset hunting"
     wavelength = 2 * math.pi * math.sqrt(seed.r0 * seed.e / seed.gamma)  # 18.048 m
@@ -363,7 +366,8 @@ def test_critical_speed_bad_input(seed):
 # -- sweeps and maps --------------------------------------------------------------------------
 def test_critical_speed_falls_with_conicity_and_agrees_with_single_calls(seed):
     values = np.linspace(0.02, 0.4, 8)
-    sweep = railss.critical_speed_sweep(seed, "gamma", values)
+    result = railss.critical_speed_sweep(seed, "gamma", values)
+    sweep = result.to_pandas()
     assert list(sweep.columns[:6]) == ["value", "critical_speed", "frequency", "wavelength",
                                        "mode", "status"]
     assert (sweep.status == "critical").all()
@@ -372,15 +376,19 @@ def test_critical_speed_falls_with_conicity_and_agrees_with_single_calls(seed):
         alone = railss.critical_speed(seed.replace(gamma=row.value))
         assert (row.critical_speed, row.frequency, row.mode) == (
             alone.speed, alone.frequency, alone.mode), f"sweep differs at gamma={row.value}"
-    assert sweep.attrs["parameter"] == "gamma" and sweep.attrs["unit"] == "-"
+    assert result.parameter == "gamma" and result.unit == "-" and not sweep.attrs
+    assert list(sweep.columns[6:]) == ["parameter", "unit", "description", "vehicle", "v_min",
+                                       "v_max"]
+    assert (set(sweep["parameter"]), set(sweep["v_max"])) == ({"gamma"}, {150.0})
 
 
 def test_sweep_statuses_and_names(seed, capsys):
-    sweep = railss.critical_speed_sweep(seed, ("k_px", "k_py"), [0.0, 1.189e6, 3e6],
-                                        v_max=65.0, progress=None)
+    result = railss.critical_speed_sweep(seed, ("k_px", "k_py"), [0.0, 1.189e6, 3e6],
+                                         v_max=65.0, progress=None)
+    sweep = result.to_pandas()
     assert sweep.status.tolist() == ["unstable", "critical", "stable"]
     assert np.isnan(sweep.critical_speed[[0, 2]]).all() and pd.isna(sweep["mode"][2])
-    assert sweep.attrs["parameter"] == "k_px=k_py" and sweep.attrs["v_max"] == 65.0
+    assert result.parameter == "k_px=k_py" and result.v_max == 65.0
     assert capsys.readouterr().err == "", "progress=None must be silent when stderr is no TTY"
     railss.critical_speed_sweep(seed, "gamma", [0.05], progress=True)
     assert "1/1" in capsys.readouterr().err, "progress=True shows a bar wherever stderr goes"
@@ -420,8 +428,10 @@ def test_stability_map_matches_single_solves(seed):
         critical = railss.critical_speed(seed.replace(gamma=value), v_max=120.0)
         first = speeds[np.argmax(smap.unstable[i])]
         assert speeds[np.argmax(smap.unstable[i]) - 1] < critical.speed <= first
-    frame = smap.to_frame()
+    frame = smap.to_pandas()
     assert len(frame) == 84 and {"value", "speed", "max_real", "min_damping"} <= set(frame)
+    assert set(frame["parameter"]) == {"gamma"} and set(frame["vehicle"]) == {"seed"}
+    pd.testing.assert_frame_equal(smap.to_frame(), frame)
 
 
 # -- solving for a parameter ------------------------------------------------------------------
@@ -454,20 +464,23 @@ def test_solve_parameter_out_of_reach(seed):
 
 # -- sensitivity ------------------------------------------------------------------------------
 def test_sensitivity_table(seed):
-    table = railss.sensitivity(seed, ["gamma", "r0", "chi_s", "m_c"])
+    result = railss.sensitivity(seed, ["gamma", "r0", "chi_s", "m_c"])
+    table = result.to_pandas()
     assert list(table.parameter[:2]) in (["gamma", "r0"], ["r0", "gamma"])
     assert table.sensitivity.abs().is_monotonic_decreasing
     s = dict(zip(table.parameter, table.sensitivity))
     assert -0.7 < s["gamma"] < -0.4, "critical speed should go roughly as 1/sqrt(conicity)"
     assert s["r0"] + s["gamma"] == pytest.approx(s["chi_s"], abs=1e-3)
-    assert table.attrs["critical_speed"] == pytest.approx(61.0, abs=0.05)
+    assert result.base_critical_speed == pytest.approx(61.0, abs=0.05)
+    assert (result.vehicle, result.rel_step) == ("seed", 0.01)
+    assert set(table["base_critical_speed"]) == {result.base_critical_speed}
 
 
 def test_sensitivity_defaults_and_errors(seed):
     # Every non-zero parameter: 63 critical speeds, so the fast grid method (the default list
     # of parameters is what is tested here, not the method).
-    table = railss.sensitivity(seed, rel_step=0.02, method="grid")
-    assert isinstance(table, pd.DataFrame)
+    table = railss.sensitivity(seed, rel_step=0.02, method="grid").to_pandas()
+    assert isinstance(table, pd.DataFrame) and set(table["rel_step"]) == {0.02}
     assert "c_px" not in set(table.parameter) and "gamma" in set(table.parameter)
     assert len(table) == sum(1 for value in seed.parameters().values()
                              if value != 0 and math.isfinite(value))
@@ -491,7 +504,7 @@ def test_an_overdamped_maxwell_body_has_a_stroke_mode_and_a_body_mode(seed):
                           "k_sz", "c_sx", "c_sy", "c_sz"), 0.0)
     c, k, d = 1e5, 1e8, 1.0
     body = seed.replace(layout="bogie", c_yd=c, k_yd=k, d_yd=d, **zero)
-    table = railss.modes(body, 10.0)
+    table = railss.modes(body, 10.0).to_pandas()
     fast, slow = sorted(np.roots([seed.I_bz * c, seed.I_bz * k, 2 * k * c * d ** 2]).real)
     labels = {round(p.real, 3): label for p, label in zip(table.pole, table.label)}
     assert labels[round(fast, 3)] == "yaw damper stroke (internal state, aperiodic)"
@@ -513,7 +526,7 @@ def test_every_consumer_takes_the_internal_states(seed, layout, internal):
     locus = railss.pole_locus(vehicle, np.linspace(5.0, 150.0, 30))
     assert locus.poles.shape == (30, n_states)
     table = railss.modes(vehicle, 40.0)
-    assert sum("yaw damper" in label for label in table.label) == internal
+    assert sum("yaw damper" in label for label in table["label"]) == internal
     result = railss.critical_speed(vehicle, v_max=300.0)
     assert result.status == "critical"
     # the yaw dampers stabilise: the same vehicle without them is critical lower
@@ -540,11 +553,11 @@ def test_internal_modes_are_labelled_by_the_energy_in_the_series_springs(seed):
 
 def test_sensitivity_shows_the_new_elements_when_fitted(seed):
     fitted = yaw_damped(railss.load_vehicle("manchester"), k_arb=1.5e6, layout="bogie")
-    table = railss.sensitivity(fitted, rel_step=0.02)
+    table = railss.sensitivity(fitted, rel_step=0.02).to_pandas()
     assert {"c_yd", "d_yd", "k_yd", "k_arb", "c_gpsi"} <= set(table.parameter)
     assert table.set_index("parameter").loc["c_yd", "unit"] == "N s/m"
     pure = railss.sensitivity(fitted.replace(k_yd=math.inf), ["c_yd", "d_yd"])
-    assert (pure.sensitivity > 0).all()  # more yaw damping, later hunting
+    assert (pure["sensitivity"] > 0).all()  # more yaw damping, later hunting
     with pytest.raises(ValueError, match="k_yd are zero or infinite"):
         railss.sensitivity(fitted.replace(k_yd=math.inf), ["k_yd"])
 
@@ -594,7 +607,7 @@ def test_printed_intervals_do_not_depend_on_the_range():
 
 @pytest.mark.parametrize("vehicle, v_max", [("seed", 400.0), ("seed-printed", 400.0)])
 def test_each_crossing_is_on_the_axis_and_changes_the_unstable_count(vehicle, v_max):
-    table = railss.hopf_crossings(vehicle, 1.0, v_max)
+    table = railss.hopf_crossings(vehicle, 1.0, v_max).to_pandas()
     assert list(table.columns[:4]) == ["speed", "frequency", "direction", "mode"]
     assert len(table) >= 5 and table.speed.is_monotonic_increasing
     model = railss.linear_model(vehicle)
@@ -615,11 +628,13 @@ def test_each_crossing_is_on_the_axis_and_changes_the_unstable_count(vehicle, v_
 
 def test_no_crossing_gives_an_empty_table_and_stable(seed):
     table = railss.hopf_crossings(seed, 1.0, 55.0)
-    assert table.empty and list(table.columns[:4]) == ["speed", "frequency", "direction",
-                                                        "mode"]
+    frame = table.to_pandas()
+    assert len(table) == 0 and list(frame.columns[:4]) == ["speed", "frequency", "direction",
+                                                           "mode"]
+    assert set(frame.columns) >= {"vehicle", "v_min", "v_max", "method", "n_solves"}
     result = railss.critical_speed(seed, v_max=55.0, method="exact")
     assert (result.status, result.intervals, result.method) == ("stable", (), "exact")
-    assert result.crossings.empty
+    assert len(result.crossings) == 0
 
 
 def test_exact_and_grid_agree_on_the_seed(seed):
@@ -628,7 +643,7 @@ def test_exact_and_grid_agree_on_the_seed(seed):
     assert exact.speed == pytest.approx(grid.speed, abs=1e-6)
     assert (exact.mode, exact.frequency) == (grid.mode, pytest.approx(grid.frequency, rel=1e-6))
     assert railss.critical_speed(seed).method == "exact", "34 states: exact by default"
-    first = exact.crossings.iloc[0]
+    first = exact.crossings.to_pandas().iloc[0]
     assert (first.speed, first.direction, first["mode"]) == (exact.speed, 1, exact.mode)
 
 
@@ -689,19 +704,81 @@ def test_exact_crossings_for_any_state_count(seed):
                              coordinates=model.coordinates, M=model.M, internal=())
     rows, _ = exact_crossings(padded, 1.0, 150.0)
     expected = railss.hopf_crossings(seed, 1.0, 150.0)
-    assert [row["speed"] for row in rows] == pytest.approx(expected.speed.tolist(), rel=1e-10)
+    assert [row["speed"] for row in rows] == pytest.approx(expected["speed"].tolist(), rel=1e-10)
     assert [row["mode"] for row in rows] == expected["mode"].tolist()
 
 
 def test_hopf_crossings_default_range_and_the_result_row(seed):
     # hopf_crossings reads the range from railss.defaults, as critical_speed does.
     table = railss.hopf_crossings(seed)
-    assert (table.attrs["v_min"], table.attrs["v_max"]) == (railss.defaults["critical_speed.v_min"],
-                                                            railss.defaults["critical_speed.v_max"])
-    assert table.speed.tolist() == railss.hopf_crossings(seed, 1.0, 150.0).speed.tolist()
+    assert (table.v_min, table.v_max) == (railss.defaults["critical_speed.v_min"],
+                                          railss.defaults["critical_speed.v_max"])
+    assert (table.vehicle, table.method, table.n_grid) == ("seed", "exact", None)
+    assert table["speed"].tolist() == railss.hopf_crossings(seed, 1.0, 150.0)["speed"].tolist()
     row = railss.critical_speed(seed).to_row()
     assert list(row) == ["critical_speed", "frequency", "wavelength", "mode", "status"]
     assert row["critical_speed"] == pytest.approx(61.0, abs=0.1)
     stable = railss.critical_speed(seed, v_max=50.0).to_row()
     assert stable["status"] == "stable" and math.isnan(stable["critical_speed"])
     assert railss.critical_speed(seed, v_max=50.0).to_row(missing=None)["wavelength"] is None
+
+
+# -- the result convention: context as attributes, to_pandas() stands alone ------------------
+def _results():
+    """One of each stability result, with the context columns its to_pandas() must have."""
+    conicity = pd.DataFrame({"amplitude": [1e-3, 2e-3, 3e-3], "conicity": [0.05, np.nan, 0.2],
+                             "wheel": "S1002", "rail": "60E1"})
+    return {
+        "modes": (lambda: railss.modes("seed", 61.0), ("vehicle", "speed")),
+        "crossings": (lambda: railss.hopf_crossings("seed", 1.0, 150.0),
+                      ("vehicle", "v_min", "v_max", "method", "n_solves", "n_grid")),
+        "critical": (lambda: railss.critical_speed("seed", method="grid"),
+                     ("vehicle", "v_min", "v_max", "method", "tol", "n_solves", "n_grid")),
+        "sweep": (lambda: railss.critical_speed_sweep("seed", "gamma", [0.04, 0.1]),
+                  ("parameter", "unit", "description", "vehicle", "v_min", "v_max")),
+        "sensitivity": (lambda: railss.sensitivity("seed", ["gamma", "m_w"]),
+                        ("vehicle", "base_critical_speed", "rel_step")),
+        "amplitude": (lambda: railss.critical_speed_amplitude("seed", conicity),
+                      ("vehicle", "v_min", "v_max", "wheel", "rail")),
+        "locus": (lambda: railss.pole_locus("seed", np.linspace(40.0, 80.0, 5)), ("vehicle",)),
+        "map": (lambda: railss.stability_map("seed", [40.0, 80.0], "gamma", [0.04, 0.1]),
+                ("vehicle", "parameter", "unit", "description")),
+    }
+
+
+@pytest.mark.parametrize("name", list(_results()))
+def test_every_result_to_pandas_stands_alone(name):
+    make, context = _results()[name]
+    result = make()
+    frame = result.to_pandas()
+    assert isinstance(frame, pd.DataFrame) and frame.attrs == {}, "no DataFrame.attrs"
+    assert len(frame) > 0
+    for key in context:
+        expected = getattr(result, key)
+        values = frame[key].tolist()
+        assert all(v == expected or (v is None and expected is None) for v in values), (
+            f"{name}: column {key} {values[:3]} is not the attribute {expected!r}")
+    frame["added"] = 1  # a new DataFrame each time: the result does not change with it
+    assert "added" not in result.to_pandas()
+    if not isinstance(result, (railss.CriticalSpeed, railss.PoleLocus, railss.StabilityMap)):
+        column = frame.columns[1]
+        assert len(result) == len(frame)
+        pd.testing.assert_series_equal(result[column], result.to_pandas()[column])
+        with pytest.raises(AttributeError):
+            result.loc  # noqa: B018 - column access and len only, nothing else DataFrame-like
+
+
+def test_context_attributes_of_the_results(seed):
+    grid = railss.critical_speed(seed, method="grid", n_grid=12)
+    assert (grid.vehicle, grid.n_grid, grid.crossings.n_grid) == ("seed", 12, 12)
+    assert grid.crossings.method == "grid" and grid.crossings.v_max == grid.v_max
+    exact = railss.critical_speed(seed)
+    assert exact.n_grid == 0 and exact.crossings.n_grid is None
+    row = exact.to_pandas()
+    assert row.shape[0] == 1 and row["critical_speed"][0] == exact.speed
+    assert list(row.columns[:5]) == list(exact.to_row())
+    amplitude = railss.critical_speed_amplitude(seed, pd.DataFrame(
+        {"amplitude": [1e-3], "conicity": [0.1]}))
+    assert (amplitude.wheel, amplitude.rail, amplitude.UNITS["amplitude"]) == (None, None, "m")
+    sweep = railss.critical_speed_sweep(seed, "gamma", [])
+    assert len(sweep) == 0 and (sweep.v_min, sweep.v_max) == (None, None)
