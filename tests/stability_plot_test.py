@@ -1,5 +1,6 @@
 """The stability plots draw the API's numbers, with units and labels, and no text on text."""
 
+import io
 import itertools
 import subprocess
 import sys
@@ -8,6 +9,7 @@ from pathlib import Path
 import control
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 import pytest
 from matplotlib.figure import Figure
 
@@ -60,6 +62,34 @@ def assert_no_overlapping_text(fig):
         assert not box_a.overlaps(box_b), f"text {a!r} overlaps {b!r}"
 
 
+def from_csv(result, **options):
+    """A result's to_pandas() written to CSV and read back, as the report's data files."""
+    frame = pd.read_csv(io.StringIO(result.to_pandas().to_csv(index=False)), **options)
+    assert not frame.attrs
+    return frame
+
+
+def line_data(fig):
+    """The x and y data of every line of a figure, in drawing order."""
+    return [(np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float))
+            for ax in fig.axes for line in ax.lines]
+
+
+def assert_same_lines(first, second):
+    a, b = line_data(first), line_data(second)
+    assert len(a) == len(b) and len(a) > 0
+    for (xa, ya), (xb, yb) in zip(a, b):
+        np.testing.assert_array_equal(xa, xb)
+        np.testing.assert_array_equal(ya, yb)
+
+
+def assert_labelled(fig):
+    """Both axes of the first axes labelled, with a unit in brackets."""
+    ax = fig.axes[0]
+    assert "[" in ax.get_xlabel() and "[" in ax.get_ylabel(), (ax.get_xlabel(),
+                                                                ax.get_ylabel())
+
+
 def saved(fig, tmp_path, name):
     path = tmp_path / f"{name}.png"
     fig.savefig(path, dpi=80)
@@ -103,23 +133,34 @@ def test_plots_draw_on_the_axes_given(locus, sweep):
     assert sp.pole_locus_plot(locus, ax=axes[0, 0]) is fig
     assert sp.critical_speed_sweep_plot(sweep, ax=axes[0, 1]) is fig
     assert sp.damping_plot(locus, ax=axes[:, 2]) is fig
-    cplt = sp.pole_map_plot("seed", 61.0, ax=axes[1, 0])
-    assert cplt.figure is fig
-    assert axes[0, 1].lines, "nothing drawn on the axes given"
+    assert sp.pole_map_plot("seed", 61.0, ax=axes[1, 0]) is fig
+    assert sp.critical_speed_plot(locus.critical, ax=axes[1, 1]) is fig
+    assert axes[0, 1].lines and axes[1, 1].lines, "nothing drawn on the axes given"
 
 
 def test_pole_map_plot_is_python_controls(tmp_path):
-    cplt = sp.pole_map_plot("seed", 61.0)
-    assert isinstance(cplt, control.ControlPlot)
-    ax = cplt.axes[0, 0]
-    (markers,) = cplt.lines[0, 0]
+    fig = sp.pole_map_plot("seed", 61.0)
+    assert isinstance(fig, Figure)
+    ax = fig.axes[0]
+    (markers,) = [line for line in ax.lines if line.get_marker() == "x"]
     drawn = markers.get_xdata() + 1j * markers.get_ydata()
     assert np.allclose(np.sort_complex(drawn), np.sort_complex(railss.poles("seed", 61.0)))
     assert ax.get_xlabel() == "real part Re s [1/s]" and "61.0 m/s" in ax.get_title()
     notes = [t.get_text() for t in ax.texts]
     assert len(notes) == 3 and "bogie hunting, in phase" in notes[-1], notes
-    assert_no_overlapping_text(cplt.figure)
-    saved(cplt.figure, tmp_path, "pole_map")
+    assert_no_overlapping_text(fig)
+    saved(fig, tmp_path, "pole_map")
+
+
+def test_pole_map_plot_of_the_modes_and_of_their_csv():
+    table = railss.modes("seed", 61.0)
+    fig = table.plot()
+    assert isinstance(fig, Figure) and "seed: poles at 61.0 m/s" in fig.axes[0].get_title()
+    assert_labelled(fig)
+    assert_same_lines(fig, sp.pole_map_plot("seed", 61.0))
+    assert_same_lines(fig, sp.pole_map_plot(from_csv(table)))
+    with pytest.raises(TypeError, match="give the modes"):
+        sp.pole_map_plot("seed")
 
 
 def test_locus_as_python_control_root_locus(locus):
@@ -155,9 +196,13 @@ def test_critical_speed_sweep_plot(sweep, tmp_path):
     assert ax.get_xlabel() == "effective conicity gamma [-]"
     assert ax.get_ylabel() == "critical speed [m/s]" and "critical speed [km/h]" in labels_of(fig)
     drawn = np.concatenate([line.get_ydata() for line in ax.lines[1:]])
-    assert np.allclose(np.sort(drawn), np.sort(sweep.critical_speed.dropna()))
+    assert np.allclose(np.sort(drawn), np.sort(sweep["critical_speed"].dropna()))
     assert_no_overlapping_text(fig)
     saved(fig, tmp_path, "sweep")
+    assert_same_lines(fig, sweep.plot())
+    back = sp.critical_speed_sweep_plot(from_csv(sweep))
+    assert_same_lines(fig, back)
+    assert labels_of(back) == labels_of(fig)
 
 
 def test_stability_map_plot(sweep, tmp_path):
@@ -181,11 +226,79 @@ def test_sensitivity_plot(tmp_path):
     ax = fig.axes[0]
     assert ax.get_xlabel() == "change of the critical speed [%]"
     ticks = [t.get_text() for t in ax.get_yticklabels()]
-    assert len(ticks) == 4 and ticks[-1].startswith(table.parameter[0]), ticks
+    assert len(ticks) == 4 and ticks[-1].startswith(table["parameter"][0]), ticks
     numbers = [t.get_text() for t in ax.texts]
-    assert f"{table.sensitivity[0]:+.3f}" in numbers
+    assert f"{table['sensitivity'][0]:+.3f}" in numbers
     assert_no_overlapping_text(fig)
     saved(fig, tmp_path, "tornado")
+    again, back = table.plot(top=4), sp.sensitivity_plot(from_csv(table), top=4)
+    for other in (again, back):
+        bars = [(p.get_x(), p.get_width()) for p in other.axes[0].patches]
+        assert bars == [(p.get_x(), p.get_width()) for p in ax.patches] and bars
+        assert labels_of(other) == labels_of(fig)
+
+
+def test_critical_speed_plot_marks_every_crossing(tmp_path):
+    result = railss.critical_speed("seed", v_max=150.0)
+    crossings = result.crossings.to_pandas()
+    fig = result.plot()
+    assert isinstance(fig, Figure)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "speed [m/s]" and "speed [km/h]" in labels_of(fig)
+    assert ax.get_ylabel().endswith("[Hz]")
+    marks = [line for line in ax.lines if line.get_gid() == "crossing"]
+    assert [line.get_xdata()[0] for line in marks] == crossings["speed"].tolist()
+    assert [line.get_ydata()[0] for line in marks] == crossings["frequency"].tolist()
+    assert len(crossings) == 3
+    notes = [t.get_text() for t in ax.texts]
+    for row in crossings.itertuples():
+        assert any(row.mode in n and f"{row.frequency:.2f} Hz" in n
+                   and f"{row.speed:.1f} m/s" in n for n in notes), (row.speed, notes)
+    assert [m.get_marker() for m in marks] == ["*", "^", "^"]
+    # The intervals of instability, shaded from the result's own ends.
+    spans = [p for p in ax.patches if p.get_width() > 0]
+    drawn = [end for p in spans for end in (p.get_x(), p.get_x() + p.get_width())]
+    assert drawn == pytest.approx([end for span in result.intervals for end in span])
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("critical speed 61.0 m/s (219.6 km/h)" in t for t in legend), legend
+    assert any("unstable" in t for t in legend), legend
+    assert_no_overlapping_text(fig)
+    saved(fig, tmp_path, "critical_speed")
+    # The crossings alone (the same marks, no shading), and from their CSV.
+    alone = railss.hopf_crossings("seed", 1.0, 150.0).plot()
+    back = sp.critical_speed_plot(from_csv(railss.hopf_crossings("seed", 1.0, 150.0)))
+    assert_same_lines(alone, back)
+    assert labels_of(alone) == labels_of(back)
+    marks = [line for line in alone.axes[0].lines if line.get_gid() == "crossing"]
+    assert [line.get_xdata()[0] for line in marks] == crossings["speed"].tolist()
+    assert not [p for p in alone.axes[0].patches if p.get_width() > 0]
+    with pytest.raises(ValueError, match="give a CriticalSpeed"):
+        sp.critical_speed_plot(result.to_pandas())
+
+
+def test_critical_speed_plot_of_a_stable_range_and_a_grid_search():
+    stable = railss.critical_speed("seed", v_max=50.0).plot()
+    assert "stable over the whole range" in stable.axes[0].get_title()
+    assert "no pole crosses" in " ".join(t.get_text() for t in stable.axes[0].texts)
+    grid = railss.critical_speed("seed", method="grid")
+    fig = grid.plot()
+    marks = [line for line in fig.axes[0].lines if line.get_gid() == "crossing"]
+    assert len(marks) == len(grid.crossings) and "grid search" in fig.axes[0].get_title()
+
+
+def test_critical_speed_amplitude_plot_of_the_result_and_of_its_csv():
+    conicity = pd.DataFrame({"amplitude": [1e-3, 2e-3, 3e-3], "conicity": [0.05, 0.1, 0.2],
+                             "wheel": "S1002", "rail": "60E1"})
+    result = railss.critical_speed_amplitude("seed", conicity, v_max=150.0)
+    fig = result.plot()
+    assert isinstance(fig, Figure)
+    assert fig.axes[0].get_title().startswith("seed: critical speed versus amplitude "
+                                              "(S1002 / 60E1)")
+    assert_labelled(fig)
+    # A rail named 60E1 reads back as the number 600.0 unless told it is text.
+    back = railss.critical_speed_amplitude_plot(from_csv(result, dtype={"rail": str}))
+    assert_same_lines(fig, back)
+    assert labels_of(back) == labels_of(fig)
 
 
 def test_root_locus_script(tmp_path):
