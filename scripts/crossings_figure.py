@@ -37,7 +37,7 @@ def main(argv=None):
     pole_locus_plot(printed, ax=right, xlim=(-0.6, 0.7), ylim=(0.0, 14.0))
     fig.savefig(args.out, dpi=110)
     for locus in (seed, printed):
-        table = locus.critical.crossings
+        table = locus.critical.crossings.to_pandas()
         print(f"{locus.vehicle}: {len(table)} crossings, "
               + ", ".join(f"{row.speed:.3f} m/s ({row.direction:+d})"
                           for row in table.itertuples()))

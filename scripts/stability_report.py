@@ -65,7 +65,7 @@ def main(argv=None):
     else:
         print(f"{vehicle.name}: {result.status} over {speeds[0]:g}-{speeds[-1]:g} m/s")
     for v in args.at if args.at is not None else ():
-        least = modes(vehicle, v).nsmallest(1, "damping_ratio").iloc[0]
+        least = modes(vehicle, v).to_pandas().nsmallest(1, "damping_ratio").iloc[0]
         print(f"  at {v:g} m/s the least damped mode is {least['label']}: "
               f"{least['damped_frequency_hz']:.3f} Hz, damping ratio {least['damping_ratio']:.4f}")
 

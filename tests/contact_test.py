@@ -298,10 +298,10 @@ def test_critical_speed_versus_amplitude_uses_the_conicity_of_each_amplitude():
     table = railss.equivalent_conicity(cone_on_knife(1 / 40), [1e-3, 5e-3])
     table.loc[1, "conicity"] = 0.1  # a second, different conicity
     result = railss.critical_speed_amplitude("seed", table)
-    for gamma, speed in zip(result.conicity, result.critical_speed):
+    for gamma, speed in zip(result["conicity"], result["critical_speed"]):
         direct = railss.critical_speed(railss.load_vehicle("seed").replace(gamma=gamma))
         assert speed == pytest.approx(direct.speed, abs=1e-9)
-    assert result.critical_speed[1] < result.critical_speed[0], "more conicity, lower speed"
+    assert result["critical_speed"][1] < result["critical_speed"][0], "more conicity, lower speed"
     figure = railss.critical_speed_amplitude_plot(result)
     assert isinstance(figure, matplotlib.figure.Figure)
     assert "speed" in figure.axes[0].get_xlabel() and "amplitude" in figure.axes[0].get_ylabel()

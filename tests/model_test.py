@@ -525,7 +525,7 @@ def test_hopf_crossings_reproduce_the_wheelset_closed_form(seed, params):
     expected_speed, expected_frequency = closed_form_critical_speed(*params)
     table = railss.hopf_crossings(spring_wheelset(seed, *params), 1.0, 4 * expected_speed)
     assert len(table) == 1, table
-    row = table.iloc[0]
+    row = table.to_pandas().iloc[0]
     assert row.speed == pytest.approx(expected_speed, rel=1e-9)
     assert row.frequency == pytest.approx(expected_frequency, rel=1e-9)
     assert row.direction == 1
@@ -533,7 +533,7 @@ def test_hopf_crossings_reproduce_the_wheelset_closed_form(seed, params):
 
 def test_hopf_crossings_of_a_wheelset_stable_at_every_speed(seed):
     params = (1500, 700, 2e7, 1e5, 8e6, 7e6, 0.75, 0.45, 0.05)
-    assert railss.hopf_crossings(spring_wheelset(seed, *params), 1.0, 1000.0).empty
+    assert len(railss.hopf_crossings(spring_wheelset(seed, *params), 1.0, 1000.0)) == 0
 
 
 # -- the seam: bodies and suspension apart from the wheel-rail force law (railss.model) -------

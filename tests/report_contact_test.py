@@ -14,6 +14,7 @@ import pytest
 
 import railss
 from railss import report_html
+from railss.stability import AmplitudeSweep
 from report_test import canned, check_files, quick_save
 
 AMPLITUDES = [1e-3, 3e-3, 7e-3]  # 7 mm: beyond the S1002/60E1 flange (6.3 mm), NaN
@@ -41,10 +42,11 @@ def test_the_studys_contact_part_is_the_apis(manchester):
         conicity = railss.equivalent_conicity(geometry, AMPLITUDES)
     pd.testing.assert_frame_equal(manchester.contact_conicity, conicity)
     speeds = railss.critical_speed_amplitude(vehicle, conicity, v_min=20.0, v_max=150.0)
-    pd.testing.assert_frame_equal(manchester.contact_critical_speed, speeds)
+    pd.testing.assert_frame_equal(manchester.contact_critical_speed.to_pandas(), speeds.to_pandas())
     # the vehicle's gamma is the conicity at its pair's amplitude, so that row's critical
     # speed is the vehicle's own
-    row = manchester.contact_critical_speed.set_index("amplitude").loc[pair["amplitude"]]
+    row = manchester.contact_critical_speed.to_pandas().set_index("amplitude").loc[
+        pair["amplitude"]]
     assert row["conicity"] == vehicle.gamma
     assert row["critical_speed"] == pytest.approx(manchester.critical_speed.speed, abs=2e-3)
     assert np.isnan(manchester.contact_conicity["conicity"].iloc[-1])
@@ -63,11 +65,12 @@ def test_bad_contact_amplitudes_fail_before_computing():
 
 
 # -- the report section, from canned results ----------------------------------------------
-CANNED_SPEEDS = pd.DataFrame({
+CANNED_SPEEDS = AmplitudeSweep(pd.DataFrame({
     "amplitude": [1e-3, 3e-3, 7e-3], "conicity": [0.355, 0.177, np.nan],
     "critical_speed": [54.875, 77.375, np.nan], "frequency": [6.75, 5.75, np.nan],
     "mode": ["bogie hunting, in phase", "wheelset hunting", np.nan],
-    "status": ["critical", "critical", np.nan]})
+    "status": ["critical", "critical", np.nan]}), vehicle="manchester", v_min=20.0, v_max=150.0,
+    wheel="S1002", rail="60E1")
 
 
 def with_contact(results):

@@ -25,7 +25,8 @@ import railss
 import railss.cli
 from railss import report_html
 from railss.response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
-from railss.stability import CriticalSpeed, PoleLocus, StabilityMap
+from railss.stability import (CriticalSpeed, CriticalSpeedSweep, ModeTable, PoleLocus,
+                              SensitivityTable, StabilityMap)
 from railss.study import TIME_OUTPUTS, StabilityResults, StabilityStudy
 from report_helpers import DRAW, PNG, SVG, quick_save
 
@@ -69,23 +70,25 @@ def canned(status="critical", vehicle="seed", time_speeds=None, name=None):
     grid = np.outer([1.0, 0.5, -0.25], sigma)
     smap = StabilityMap(vehicle.name, "gamma", "-", "effective conicity", study.conicities,
                         speeds, grid, -grid / 20.0, grid)
-    sweep = pd.DataFrame({"value": study.conicities, "critical_speed": [71.5, 34.25, np.nan],
-                          "frequency": [3.0, 3.25, np.nan], "wavelength": [23.8, 10.5, np.nan],
-                          "mode": ["bogie hunting, in phase"] * 2 + [None],
-                          "status": ["critical", "critical", "stable"], "parameter": "gamma",
-                          "unit": "-", "description": "effective conicity",
-                          "vehicle": vehicle.name, "v_min": 20.0, "v_max": 80.0})
-    sensitivity = None if status != "critical" else pd.DataFrame({
+    sweep = CriticalSpeedSweep(pd.DataFrame({
+        "value": study.conicities, "critical_speed": [71.5, 34.25, np.nan],
+        "frequency": [3.0, 3.25, np.nan], "wavelength": [23.8, 10.5, np.nan],
+        "mode": ["bogie hunting, in phase"] * 2 + [None],
+        "status": ["critical", "critical", "stable"]}), parameter="gamma", unit="-",
+        description="effective conicity", vehicle=vehicle.name, v_min=20.0, v_max=80.0)
+    sensitivity = None if status != "critical" else SensitivityTable(pd.DataFrame({
         "parameter": ["k_px", "c_sy"], "value": [1.189e6, 25e3], "unit": ["N/m", "N s/m"],
         "description": ["primary longitudinal stiffness", "secondary lateral damping"],
         "critical_speed_minus": [60.5, 61.0], "critical_speed_plus": [62.0, 61.5],
-        "sensitivity": [0.6122, 0.2041], "base_critical_speed": 61.25, "rel_step": 0.01})
-    modes = {v: pd.DataFrame({"pole": [-0.5 + 19.6j, -3 + 8j, -40 + 0j],
-                              "label": ["bogie hunting, in phase", "carbody yaw",
-                                        "wheelset yaw (aperiodic)"],
-                              "frequency_hz": [3.12, 1.36, 6.37],
-                              "damped_frequency_hz": [3.12, 1.27, 0.0],
-                              "damping_ratio": [0.0255, 0.351, 1.0]}) for v in mode_speeds}
+        "sensitivity": [0.6122, 0.2041]}), vehicle=vehicle.name, base_critical_speed=61.25,
+        rel_step=0.01)
+    modes = {v: ModeTable(pd.DataFrame({"pole": [-0.5 + 19.6j, -3 + 8j, -40 + 0j],
+                                        "label": ["bogie hunting, in phase", "carbody yaw",
+                                                  "wheelset yaw (aperiodic)"],
+                                        "frequency_hz": [3.12, 1.36, 6.37],
+                                        "damped_frequency_hz": [3.12, 1.27, 0.0],
+                                        "damping_ratio": [0.0255, 0.351, 1.0]}),
+                          vehicle=vehicle.name, speed=v) for v in mode_speeds}
     omega = study.omega
     outputs = study.outputs(WHEELSET_OUTPUTS + CARBODY_OUTPUTS)
     responses = {v: control.FrequencyResponseData(

@@ -45,8 +45,8 @@ def test_the_numbers_are_the_apis(studied):
 
     sweep = railss.critical_speed_sweep(vehicle, "gamma", SMALL["conicities"], v_min=lo,
                                         v_max=hi)
-    pd.testing.assert_frame_equal(results.sweep[list(sweep.columns)], sweep)
-    assert set(results.sweep["parameter"]) == {"gamma"} and set(results.sweep["v_max"]) == {hi}
+    pd.testing.assert_frame_equal(results.sweep.to_pandas(), sweep.to_pandas())
+    assert (results.sweep.parameter, results.sweep.v_max) == ("gamma", hi)
 
     np.testing.assert_array_equal(results.locus.poles,
                                   railss.pole_locus(vehicle, SMALL["speeds"]).poles)
@@ -54,7 +54,7 @@ def test_the_numbers_are_the_apis(studied):
         results.stability_map.growth,
         railss.stability_map(vehicle, SMALL["speeds"], "gamma", SMALL["conicities"]).growth)
     table = railss.sensitivity(vehicle, SMALL["sensitivity_parameters"], v_min=lo, v_max=hi)
-    pd.testing.assert_frame_equal(results.sensitivity[list(table.columns)], table)
+    pd.testing.assert_frame_equal(results.sensitivity.to_pandas(), table.to_pandas())
 
     (v,) = SMALL["bode_speeds"]
     ride = results.ride.set_index("speed")
@@ -72,7 +72,7 @@ def test_the_numbers_are_the_apis(studied):
     np.testing.assert_allclose(frd.frdata[[labels.index("y_w1"), labels.index("y_c_ddot")]],
                                direct.frdata, rtol=1e-12)
     for speed, table in results.modes.items():
-        pd.testing.assert_frame_equal(table, railss.modes(vehicle, speed))
+        pd.testing.assert_frame_equal(table.to_pandas(), railss.modes(vehicle, speed).to_pandas())
 
 
 def test_time_responses_are_simulate_and_stop_where_unstable(studied):
@@ -171,7 +171,7 @@ def test_a_sweep_and_a_sensitivity_read_back_from_csv_plot_as_they_are(studied, 
     for table, plot in ((results.sweep, railss.critical_speed_sweep_plot),
                         (results.sensitivity, railss.sensitivity_plot)):
         path = tmp_path / "table.csv"
-        table.to_csv(path, index=False)
+        table.to_pandas().to_csv(path, index=False)
         back = pd.read_csv(path)
         assert not back.attrs
         figure = plot(back)
@@ -179,11 +179,11 @@ def test_a_sweep_and_a_sensitivity_read_back_from_csv_plot_as_they_are(studied, 
     back = pd.read_csv(path)  # the sensitivity: its baseline from the column
     from railss.stability_plot import _sensitivity_context
 
-    base = results.sensitivity["base_critical_speed"].iloc[0]
+    base = results.sensitivity.base_critical_speed
     assert _sensitivity_context(back) == pytest.approx((base, 0.01))
     assert _sensitivity_context(back.drop(columns="base_critical_speed")) == pytest.approx(
         (base, 0.01), rel=1e-6)  # the baseline follows from the step and the columns
     with pytest.raises(ValueError, match="base_critical_speed"):
         _sensitivity_context(back.drop(columns=["base_critical_speed", "rel_step"]))
-    figure = railss.critical_speed_sweep_plot(pd.DataFrame(results.sweep.to_dict("list")))
+    figure = railss.critical_speed_sweep_plot(pd.DataFrame(results.sweep.to_pandas().to_dict("list")))
     assert figure.axes[0].get_xlabel() == "effective conicity gamma [-]"  # from the columns
