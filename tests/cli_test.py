@@ -112,7 +112,9 @@ def test_sweep_over_conicity(capsys, tmp_path):
     import pandas as pd
     table = pd.read_csv(csv)
     assert list(table.columns) == ["value", "critical_speed", "frequency", "wavelength",
-                                   "mode", "status"]
+                                   "mode", "status", "parameter", "unit", "description",
+                                   "vehicle", "v_min", "v_max"]  # the file says what it is
+    assert set(table["parameter"]) == {"gamma"} and set(table["vehicle"]) == {"seed"}
     assert table["value"].tolist() == [0.02, 0.04, 0.2]
     assert table["critical_speed"][1] == pytest.approx(61.0, abs=0.05)
     assert table["critical_speed"].is_monotonic_decreasing
@@ -145,6 +147,11 @@ def test_modes_json(capsys):
                             "dominant_share"}
     assert all(r["damping_ratio"] < 1 for r in rows)
     assert min(r["damping_ratio"] for r in rows) > 0  # stable at 50 m/s
+
+
+def test_modes_text_names_the_vehicle_and_speed(capsys):
+    code, out, _ = run(capsys, "modes", "--speed", "50")
+    assert code == 0 and out.splitlines()[0] == "modes of seed at 50 m/s (180.0 km/h)"
 
 
 def test_modes_rejects_zero_speed(capsys):
