@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
+from ._results import ResultTable
 from .designs import distributions_of, sample_design, unit_problem
 from .variants import ParameterStudy, parameter_study
 
@@ -21,7 +22,7 @@ __all__ = ["SobolIndices", "sobol_analysis", "sobol_indices"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class SobolIndices:
+class SobolIndices(ResultTable):
     """First and total Sobol' indices of one output, one row per parameter.
 
     Not a DataFrame: ``indices["ST"]`` (a column of :attr:`table`) and ``len(indices)`` (its
@@ -41,16 +42,9 @@ class SobolIndices:
         Variants the indices were estimated from.
     """
 
-    table: pd.DataFrame = dataclasses.field(repr=False)
     output: str
     conf_level: float
     n_evaluations: int
-
-    def __getitem__(self, column):
-        return self.table[column]
-
-    def __len__(self):
-        return len(self.table)
 
     def to_pandas(self):
         """A new DataFrame: the table's columns, then ``output``, ``conf_level`` [-] and

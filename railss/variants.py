@@ -23,6 +23,7 @@ import pandas as pd
 
 from . import _dense, _files
 from ._progress import progress_bar
+from ._results import ResultTable
 from .config import defaults
 from .designs import factorial_design, parameter_columns
 from .response import ride_index
@@ -46,7 +47,7 @@ _TEXT = ("mode", "status", "error")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class ParameterStudy:
+class ParameterStudy(ResultTable):
     """The variants of :func:`parameter_study`: their samples and results, one row each.
 
     Not a DataFrame: ``study["critical_speed"]`` (a column of :attr:`table`) and
@@ -66,16 +67,9 @@ class ParameterStudy:
         Variants read back from the study directory (``out``).
     """
 
-    table: pd.DataFrame = dataclasses.field(repr=False)
     vehicle: str
     computed: int
     resumed: int
-
-    def __getitem__(self, column):
-        return self.table[column]
-
-    def __len__(self):
-        return len(self.table)
 
     def to_pandas(self):
         """The samples and results as a new DataFrame (the index of the samples); it needs no

@@ -21,7 +21,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "railss"
 #: lower layer; modules of one layer do not know each other. Inside a package (model/,
 #: stability/, contact/) the modules may import each other, without a cycle.
 LAYERS = (
-    ("utilities", ("_validate", "_files", "_dense", "_progress", "_plotting", "config")),
+    ("utilities", ("_validate", "_files", "_dense", "_progress", "_plotting", "_results", "config")),
     ("parameters and contact", ("vehicle", "contact")),
     ("loading", ("vehicle_file",)),
     ("model", ("model",)),

@@ -16,6 +16,7 @@ from scipy import special
 
 from .. import _validate
 from .checks import number_array
+from .._results import ResultTable
 from .geometry import ContactGeometry
 
 __all__ = ["EquivalentConicity", "equivalent_conicity", "PAIR_CONTEXT"]
@@ -26,7 +27,7 @@ PAIR_CONTEXT = ("wheel", "rail", "gauge", "inclination", "flange_back", "r0")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class EquivalentConicity:
+class EquivalentConicity(ResultTable):
     """The equivalent conicity of :func:`equivalent_conicity`, one row per amplitude.
 
     Not a DataFrame: ``conicity["conicity"]`` (a column of :attr:`table`) and
@@ -56,7 +57,6 @@ class EquivalentConicity:
         Rolling radius of the left wheel at its taping line [m].
     """
 
-    table: pd.DataFrame = dataclasses.field(repr=False)
     y_range: tuple
     method: str = "EN 15302"
     wheel: str | None = None
@@ -69,12 +69,6 @@ class EquivalentConicity:
     units: typing.ClassVar[dict] = {"amplitude": "m", "conicity": "-",
                                     "conicity_regression": "-", "centre": "m",
                                     "wavelength": "m"}
-
-    def __getitem__(self, column):
-        return self.table[column]
-
-    def __len__(self):
-        return len(self.table)
 
     def to_pandas(self):
         """A new DataFrame: the table's columns, then the pair's set-up (:data:`PAIR_CONTEXT`,

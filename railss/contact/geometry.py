@@ -15,6 +15,7 @@ import pandas as pd
 from .. import _validate
 from .checks import number_array
 from .pair import PAIR_DEFAULTS
+from .._results import ResultTable
 from .profiles import parse_inclination, rail_profile, wheel_profile
 
 __all__ = ["ContactGeometry", "contact_geometry", "GAUGE_DEPTH", "FLANGE_ANGLE", "UNITS",
@@ -46,7 +47,7 @@ CONTEXT = {"wheel": "wheel", "rail": "rail", "wheel_profile_right": "wheel_right
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class ContactGeometry:
+class ContactGeometry(ResultTable):
     """The rigid contact of :func:`contact_geometry`: a table over ``y`` and its set-up.
 
     Not a DataFrame: ``geometry["delta_r"]`` (a column of :attr:`table`) and
@@ -79,7 +80,6 @@ class ContactGeometry:
         (negative) and to the left (positive); -inf / inf where the table never reaches it.
     """
 
-    table: pd.DataFrame = dataclasses.field(repr=False)
     wheel: str
     rail: str
     wheel_right: str
@@ -94,12 +94,6 @@ class ContactGeometry:
     y_flange: tuple
 
     units: typing.ClassVar[dict] = UNITS
-
-    def __getitem__(self, column):
-        return self.table[column]
-
-    def __len__(self):
-        return len(self.table)
 
     def to_pandas(self):
         """A new DataFrame: the table's columns, then the set-up as constant columns

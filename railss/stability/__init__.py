@@ -9,8 +9,6 @@ floor at the origin: rounding must not make an undamped or a rigid-body mode a c
 
 The modules, each importing only those before it:
 
-- :mod:`~railss.stability.tables`: :class:`~railss.stability.tables.ResultTable`, the common
-  part of the table results (context as attributes, ``to_pandas()``, column access);
 - :mod:`~railss.stability.spectrum`: ``RTOL``, ``FLOOR``, :func:`poles`, :func:`growth_rate`,
   :func:`is_stable`, :func:`damping_ratio` and the neutral-pole test;
 - :mod:`~railss.stability.labels`: the mode-labelling rule (docs/stability.md, "The labelling

@@ -37,7 +37,7 @@ from ..model import linear_model
 from ..vehicle_file import load_vehicle
 from .labels import eigenpair_label
 from .spectrum import FLOOR
-from .tables import ResultTable
+from .._results import ResultTable
 
 __all__ = ["CrossingTable", "hopf_crossings", "exact_crossings", "crossing_table",
            "CROSSING_COLUMNS", "newton",

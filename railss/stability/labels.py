@@ -17,7 +17,7 @@ from .. import _validate
 from ..model import linear_model
 from ..vehicle_file import load_vehicle
 from .spectrum import damping_ratio, eigenpairs
-from .tables import ResultTable
+from .._results import ResultTable
 
 __all__ = ["ModeTable", "modes", "mode_label", "internal_label", "eigenpair_label"]
 

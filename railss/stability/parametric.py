@@ -21,7 +21,7 @@ from ..vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, parameter_names
 from ..vehicle_file import load_vehicle
 from .critical import critical_speed
 from .spectrum import damping_ratio, max_growth, origin_floor
-from .tables import ResultTable
+from .._results import ResultTable
 
 __all__ = ["CriticalSpeedSweep", "AmplitudeSweep", "StabilityMap", "SensitivityTable",
            "critical_speed_sweep", "critical_speed_amplitude", "stability_map",

@@ -1,10 +1,11 @@
-"""The common part of the package's table results (python-control's convention): a frozen
-dataclass whose context (vehicle, speed range, parameter, ...) is its attributes, with
-``to_pandas()``, a stand-alone DataFrame with that context as constant columns, and column
-access ``result["column"]`` and ``len(result)`` on the rows, nothing else DataFrame-like.
+"""The common part of railss's table results (python-control's convention, docs/architecture.md):
+a frozen dataclass whose context (vehicle, speed range, parameter, profiles, ...) is its
+attributes, with ``to_pandas()``, a stand-alone DataFrame with that context as constant
+columns, ``.plot()`` (each subclass's own), and column access ``result["column"]`` and
+``len(result)`` on the rows, nothing else DataFrame-like.
 
-:class:`ResultTable` is shared by the modules of this package; it is not exported from
-``railss``.
+A utility: it imports nothing of railss. :class:`ResultTable` is the base of the stability,
+contact, parameter-study and Sobol' results; it is not exported from ``railss``.
 """
 
 import dataclasses
@@ -22,23 +23,28 @@ class ResultTable:
     A subclass lists in ``CONTEXT`` the names of its attributes that :meth:`to_pandas` writes
     as constant columns (after the rows' own columns), so that a copy read back from CSV
     knows what it is about.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The rows alone, without the context columns.
     """
 
-    _rows: pd.DataFrame = dataclasses.field(repr=False)
+    table: pd.DataFrame = dataclasses.field(repr=False)
     CONTEXT: typing.ClassVar[tuple] = ()
 
     def __getitem__(self, column):
         """A copy of one column of the rows (``pandas.Series``)."""
-        return self._rows[column].copy()
+        return self.table[column].copy()
 
     def __len__(self):
         """The number of rows."""
-        return len(self._rows)
+        return len(self.table)
 
     def to_pandas(self):
         """A new DataFrame that stands alone: the rows, then the context as constant
         columns (``CONTEXT``); no ``DataFrame.attrs``."""
-        table = self._rows.copy()
+        table = self.table.copy()
         for key in self.CONTEXT:
             table[key] = getattr(self, key)
         return table
