@@ -16,6 +16,11 @@ with the ``*_plot`` functions, renders the page from the jinja2 templates shippe
 The report is built in a temporary directory beside ``DIR`` and moved into place only when
 complete, so a failure never leaves half a report over a good one.
 
+Its steps, for those who build on it (and the tests, which replace the drawing by a stand-in):
+:data:`SECTIONS` (the section builders, in page order), :func:`save_figure` (one figure to its
+PNG and SVG), :func:`render_page` (the page from the templates) and
+:func:`reproducing_command` (the command line that makes the same report).
+
 The module is named ``report_html`` (not ``report``) so that ``railss.report`` is the function
 and hides no module: ``from railss import report`` and ``import railss.report_html`` both mean
 one thing.
@@ -49,7 +54,8 @@ from .study import StabilityStudy
 from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, PARAMETER_UNITS
 from .vehicle_file import load_vehicle, preset_names
 
-__all__ = ["report", "write_report", "ReportError", "MARKER"]
+__all__ = ["report", "write_report", "ReportError", "MARKER", "SECTIONS", "save_figure",
+           "render_page", "reproducing_command"]
 
 #: Name of the marker file that identifies a directory as a railss report.
 MARKER = ".railss-report"
@@ -525,7 +531,7 @@ def _finite(value):
     return value if math.isfinite(value) else None
 
 
-def _save_figure(item, folder):
+def save_figure(item, folder):
     """Write figures/NAME.png and .svg; return the PNG's bytes for embedding."""
     figure = item.figure
     buffer = io.BytesIO()
@@ -567,7 +573,7 @@ def _render_parts(section, folder, manifest):
         if isinstance(part, _Text):
             parts.append({"kind": "text", "macro": part.macro, "args": part.values})
         elif isinstance(part, _Figure):
-            png = _save_figure(part, figures_dir)
+            png = save_figure(part, figures_dir)
             files = ([f"figures/{part.name}.png", f"figures/{part.name}.svg"]
                      + [f"data/{d}.csv" for d in part.data])
             parts.append({"kind": "figure", "name": part.name, "caption": part.caption,
@@ -632,7 +638,7 @@ def _grid_code(values):
     return repr([float(v) for v in values])
 
 
-def _command(vehicle_arg, out, study):
+def reproducing_command(vehicle_arg, out, study):
     """The shell command that reproduces the report: ``railss report ...`` when the options
     are the command line's, else the equivalent Python call."""
     cli = ["railss", "report", "--vehicle", vehicle_arg, "--out", str(out)]
@@ -712,7 +718,7 @@ def _write_directory(out, force, fill):
 
 # -- rendering -------------------------------------------------------------------------------
 
-def _page(results, sections, generated, versions):
+def render_page(results, sections, generated, versions):
     study = results.study
     return _environment().get_template("report.html").render(
         title=f"Lateral stability report: {results.vehicle.name}",
@@ -745,7 +751,7 @@ def _fill(results, tmp, command, started, progress):
     _write_json(tmp / "data" / "summary.json",
                 {k: _finite(v) if isinstance(v, float) else v for k, v in summary.items()})
     _write_json(tmp / "data" / "manifest.json", manifest)
-    (tmp / "report.html").write_text(_page(results, sections, generated, versions),
+    (tmp / "report.html").write_text(render_page(results, sections, generated, versions),
                                      encoding="utf-8")
     _write_json(tmp / MARKER, {"railss_report": 1, "railss": versions["railss"],
                                "vehicle": results.vehicle.name})
@@ -791,7 +797,8 @@ def write_report(results, out="report", *, force=False, command=None, progress=F
     """
     started = time.perf_counter()
     out = Path(out)
-    command = command or _command(_vehicle_argument(results.study, out), out, results.study)
+    command = command or reproducing_command(_vehicle_argument(results.study, out), out,
+                                             results.study)
     _write_directory(out, force, lambda tmp: _fill(results, tmp, command, started, progress))
     return out / "report.html"
 

@@ -7,6 +7,8 @@ executor: local processes by default, any ``concurrent.futures.Executor``, or a
 one BLAS thread, so the results do not depend on the executor. With a study directory every
 finished chunk is written as it completes, and a study resumes from what is there
 (docs/study.md, "Chunks, executors and resume"). The result is a :class:`ParameterStudy`.
+Its two steps a caller (or a test) may replace: :func:`variant_critical_speed`, the one place
+a study chooses the critical-speed method, and :func:`local_pool`, the local executor.
 """
 
 import concurrent.futures as cf
@@ -31,7 +33,8 @@ from .stability import critical_speed
 from .track import track_psd
 from .vehicle_file import load_vehicle, vehicle_from_dict
 
-__all__ = ["RESULT_COLUMNS", "ParameterStudy", "parameter_study"]
+__all__ = ["RESULT_COLUMNS", "ParameterStudy", "parameter_study", "variant_critical_speed",
+           "local_pool"]
 
 #: The result columns of every variant; ``ride_index_<speed>`` columns follow, then ``error``.
 RESULT_COLUMNS = ("critical_speed", "frequency", "wavelength", "mode", "status")
@@ -84,7 +87,7 @@ class ParameterStudy(ResultTable):
         return critical_speed_histogram_plot(self, **kwargs)
 
 
-def _critical_speed(vehicle, options):
+def variant_critical_speed(vehicle, options):
     """The critical speed of one variant: the one place a study chooses the method.
 
     Parameter studies use the fast grid search refined by Newton's method (about five times
@@ -108,7 +111,7 @@ def _evaluate(vehicle, changes, options, ride_speeds, track):
     row.update(mode=None, status="invalid", error=None)
     try:
         variant = vehicle.replace(**changes)
-        result = _critical_speed(variant, options)
+        result = variant_critical_speed(variant, options)
     except (ValueError, ArithmeticError) as error:  # VehicleError is a ValueError
         row["error"] = str(error)
         return row
@@ -151,7 +154,7 @@ def _ignore_interrupt():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _local_pool(workers):
+def local_pool(workers):
     # spawn: a fresh interpreter per worker, never a fork of a process that runs threads.
     return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                   initializer=_ignore_interrupt)
@@ -240,7 +243,7 @@ def _execute(tasks, executor, workers, done, progress):
     """
     own = executor is None
     if own:
-        pool = _local_pool(workers)
+        pool = local_pool(workers)
     elif _is_dask_client(executor):
         pool = executor.get_executor(pure=False, retries=ATTEMPTS - 1)
     else:
@@ -279,7 +282,7 @@ def _execute(tasks, executor, workers, done, progress):
                                        "are kept: resume the study")
                 rebuilds += 1
                 _stop(pool)
-                pool = _local_pool(workers)
+                pool = local_pool(workers)
                 again = sorted(lost + list(pending.values()))
                 pending.clear()
                 for index in again:
@@ -421,7 +424,7 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     options = {k: float(defaults[f"critical_speed.{k}"] if x is None else x)
                for k, x in given.items()}
     options["n_grid"] = int(defaults["parameter_study.n_grid"] if n_grid is None else n_grid)
-    _critical_speed(vehicle, options)  # bad options fail here, not in every variant
+    variant_critical_speed(vehicle, options)  # bad options fail here, not in every variant
     if workers is not None and (int(workers) != workers or workers < 1):
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     workers = int(workers or _dense.cores())

@@ -216,26 +216,66 @@ def test_the_public_surface_is_the_readme_api_table():
 INTERNAL_MODULES = ("railss._files", "railss._validate", "railss._dense", "railss._progress")
 
 
+def _private_uses(tree):
+    """``(line, dotted name)`` of every private railss helper a test or script file reaches:
+    ``from railss.x import _y``, ``railss.x._y``, ``x._y`` for a module ``x`` imported from
+    railss, and ``setattr(x, "_y", ...)`` (monkeypatch) on such a module."""
+    bound = {"railss": "railss"}  # local name -> the railss module or name it stands for
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("railss"):
+            bound.update({a.asname or a.name: f"{node.module}.{a.name}" for a in node.names})
+        elif isinstance(node, ast.Import):
+            bound.update({a.asname: a.name for a in node.names
+                          if a.asname and a.name.startswith("railss")})
+
+    def dotted(node):
+        parts = []
+        while isinstance(node, ast.Attribute):
+            parts.append(node.attr)
+            node = node.value
+        if isinstance(node, ast.Name) and node.id in bound:
+            return ".".join([bound[node.id]] + parts[::-1])
+        return None
+
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("railss"):
+            found += [(node.lineno, f"{node.module}.{a.name}") for a in node.names]
+        elif isinstance(node, ast.Attribute):
+            found.append((node.lineno, dotted(node)))
+        elif (isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "setattr"
+              and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
+              and isinstance(node.args[1].value, str)):
+            target = dotted(node.args[0])
+            found.append((node.lineno, target and f"{target}.{node.args[1].value}"))
+    return [(line, name) for line, name in found if name and any(
+        part.startswith("_") and not part.startswith("__") for part in name.split(".")[1:])
+        and not name.startswith(INTERNAL_MODULES)]
+
+
 def test_tests_and_scripts_use_no_private_helper():
     """Tests and benchmarks use the public API or a documented internal module, so a move
-    inside railss breaks neither: no ``from railss.x import _name``, no ``railss.x._name``."""
+    inside railss breaks neither (a private helper is a module's own business)."""
     offenders = []
     for path in sorted(list((PACKAGE.parent / "tests").glob("*.py"))
                        + list((PACKAGE.parent / "scripts").glob("*.py"))):
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("railss"):
-                offenders += [f"{path.name}:{node.lineno} {node.module}.{alias.name}"
-                              for alias in node.names if alias.name.startswith("_")
-                              and f"{node.module}.{alias.name}" not in INTERNAL_MODULES]
-            elif isinstance(node, ast.Attribute) and node.attr.startswith("_") \
-                    and not node.attr.startswith("__"):
-                chain, inner = [node.attr], node.value
-                while isinstance(inner, ast.Attribute):
-                    chain.append(inner.attr)
-                    inner = inner.value
-                if isinstance(inner, ast.Name) and inner.id == "railss":
-                    dotted = ".".join(["railss"] + chain[::-1])
-                    if not dotted.startswith(INTERNAL_MODULES):
-                        offenders.append(f"{path.name}:{node.lineno} {dotted}")
+        offenders += [f"{path.name}:{line} {name}" for line, name in _private_uses(tree)]
     assert not offenders, offenders
+
+
+def test_the_private_helper_check_finds_each_form():
+    code = """
+from railss import report_html as r, variants
+from railss.stability import _hidden
+import railss.model as m
+railss.stability._x
+r._save
+m._cache
+monkeypatch.setattr(variants, "_pool", None)
+railss._files.write_bytes
+"""
+    names = [name for _, name in _private_uses(ast.parse(code))]
+    assert names == ["railss.stability._hidden", "railss.stability._x",
+                     "railss.report_html._save", "railss.model._cache",
+                     "railss.variants._pool"], names

@@ -54,7 +54,7 @@ def _parameter_study_n_grid(monkeypatch):
         seen.append(options["n_grid"])
         raise Stop
 
-    monkeypatch.setattr(variants, "_critical_speed", spy)
+    monkeypatch.setattr(variants, "variant_critical_speed", spy)
     with pytest.raises(Stop):
         railss.parameter_study("seed", pd.DataFrame({"gamma": [0.1]}), workers=1)
     return seen[-1]
@@ -71,8 +71,8 @@ def _study(attribute):
 def _png_width(monkeypatch, tmp_path_factory):
     figure = matplotlib.figure.Figure(figsize=(2, 1))
     figure.add_subplot().plot([0, 1])
-    png = report_html._save_figure(report_html._Figure("f", "c", figure),
-                                   tmp_path_factory.mktemp("png"))
+    png = report_html.save_figure(types.SimpleNamespace(name="f", figure=figure),
+                                  tmp_path_factory.mktemp("png"))
     return struct.unpack(">I", png[16:20])[0]  # the IHDR width [pixels]
 
 
@@ -85,7 +85,7 @@ def _modes_shown(monkeypatch):
         critical_speed=types.SimpleNamespace(status="critical"),
         study=types.SimpleNamespace(mode_speeds=(50.0,)), mode_speeds=(50.0,),
         modes={50.0: modes}, speed_labels={50.0: "below"})
-    table = report_html._mode_tables(results).__dict__["parts"][-1]
+    table = dict(report_html.SECTIONS)["modes"](results).__dict__["parts"][-1]
     return len(table.shown)
 
 
@@ -93,7 +93,8 @@ def _sensitivity_shown(monkeypatch):
     tops = []
     monkeypatch.setattr(report_html.stability_plot, "sensitivity_plot",
                         lambda table, top: tops.append(top))
-    report_html._sensitivity(types.SimpleNamespace(sensitivity=pd.DataFrame({"rel_step": [0.01]})))
+    dict(report_html.SECTIONS)["sensitivity"](
+        types.SimpleNamespace(sensitivity=pd.DataFrame({"rel_step": [0.01]})))
     return tops[-1]
 
 

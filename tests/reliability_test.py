@@ -59,7 +59,7 @@ def quick():
     """Reports here are about their files and pages, not their figures: figures stand in
     undrawn (report_test.py draws one real report)."""
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(report_html, "_save_figure", quick_save)
+        patch.setattr(report_html, "save_figure", quick_save)
         yield
 
 

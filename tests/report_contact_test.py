@@ -88,7 +88,7 @@ def with_contact(results):
 
 @pytest.fixture
 def quick(monkeypatch):
-    monkeypatch.setattr(report_html, "_save_figure", quick_save)
+    monkeypatch.setattr(report_html, "save_figure", quick_save)
 
 
 def sections(folder):

@@ -118,7 +118,7 @@ def canned(status="critical", vehicle="seed", time_speeds=None, name=None):
 @pytest.fixture(scope="module", autouse=True)
 def quick():
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(report_html, "_save_figure", quick_save)
+        patch.setattr(report_html, "save_figure", quick_save)
         yield
 
 
@@ -143,7 +143,7 @@ def full(tmp_path_factory):
     figure drawn."""
     folder = tmp_path_factory.mktemp("full") / "report"
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(report_html, "_save_figure", DRAW)
+        patch.setattr(report_html, "save_figure", DRAW)
         assert railss.cli.main(["report", "--vehicle", "seed", "--out", str(folder),
                                 "--quiet"]) == 0
     return folder, (folder / "report.html").read_text(encoding="utf-8")
@@ -286,7 +286,7 @@ def test_figures_draw_the_results(tmp_path, monkeypatch):
                             for line in axis.get_lines()]
         return save(item, folder)
 
-    monkeypatch.setattr(report_html, "_save_figure", keep)
+    monkeypatch.setattr(report_html, "save_figure", keep)
     only(monkeypatch, "conicity", "bode", "time")
     folder = tmp_path / "r"
     write(canned(), folder)
@@ -409,7 +409,7 @@ def test_failure_while_writing_the_page_leaves_no_trace(tmp_path, monkeypatch):
     def fail(*args):
         raise OSError("disk full")
 
-    monkeypatch.setattr(report_html, "_page", fail)
+    monkeypatch.setattr(report_html, "render_page", fail)
     with pytest.raises(OSError, match="disk full"):
         write(canned(), tmp_path / "new")
     assert list(tmp_path.iterdir()) == []
@@ -500,11 +500,11 @@ def test_the_command_line_command_names_the_study(tmp_path):
     defaults; parsed, it gives the same study."""
     results = canned(time_speeds=(45.0, 70.5))
     study = results.study
-    command = report_html._command("seed", tmp_path / "r", study)
+    command = report_html.reproducing_command("seed", tmp_path / "r", study)
     assert command.startswith("python -c ")  # a 4-speed grid is not the command line's
     default = StabilityStudy("seed", railss.speed_grid(5.0, 120.0), time_speeds=(45.0, 70.5),
                              track="fra4")
-    command = report_html._command("seed", tmp_path / "r", default)
+    command = report_html.reproducing_command("seed", tmp_path / "r", default)
     assert command == (f"railss report --vehicle seed --out {shlex.quote(str(tmp_path / 'r'))}"
                        " --v-min 5 --v-max 120 --time-speeds 45,70.5 --track fra4")
     args = railss.cli.build_parser().parse_args(shlex.split(command)[1:])
@@ -518,7 +518,7 @@ def test_the_command_line_command_names_the_study(tmp_path):
 def test_the_python_command_reproduces_the_study(tmp_path, monkeypatch):
     """The Python command, run, calls railss.report with the study's every choice."""
     study = canned(time_speeds=(45.0, 70.5)).study
-    command = shlex.split(report_html._command("my-coach.toml", tmp_path / "r", study))
+    command = shlex.split(report_html.reproducing_command("my-coach.toml", tmp_path / "r", study))
     assert command[:2] == ["python", "-c"] and "'my-coach.toml'" in command[2]
     calls = []
     monkeypatch.setattr(railss, "report", lambda *args, **kwargs: calls.append((args, kwargs)))

@@ -238,8 +238,8 @@ def test_a_killed_study_resumes(tmp_path, long_design, long_reference):
 def test_a_local_worker_killed_mid_study_loses_nothing(tmp_path, long_design, long_reference,
                                                        monkeypatch):
     out, pools = tmp_path / "study", []
-    local_pool = variants._local_pool
-    monkeypatch.setattr(variants, "_local_pool", lambda n: pools.append(n) or local_pool(n))
+    local_pool = variants.local_pool
+    monkeypatch.setattr(variants, "local_pool", lambda n: pools.append(n) or local_pool(n))
     table = kill_during_study(out, lambda: railss.parameter_study(
         "seed", long_design, workers=2, chunk_size=2, out=out),
         lambda: os.kill(multiprocessing.active_children()[0].pid, signal.SIGKILL))
