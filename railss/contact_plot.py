@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ._plotting import figure_and_axes
+from .contact import inclination_text
 
 __all__ = ["contact_geometry_plot", "equivalent_conicity_plot", "critical_speed_amplitude_plot",
            "profile_plot"]
@@ -37,8 +38,8 @@ def _setup(result):
     wheel, rail = _context(result, "wheel"), _context(result, "rail")
     pair = f"{wheel or '?'} / {rail or '?'}"
     inclination = _context(result, "inclination")
-    if inclination is not None and inclination > 0:
-        pair += f" 1:{1 / inclination:g}"
+    if inclination is not None:
+        pair += f" {inclination_text(inclination)}"
     gauge, flange_back = _context(result, "gauge"), _context(result, "flange_back")
     if gauge is not None and flange_back is not None:
         pair += f", gauge {gauge * MM:g} mm, flange-back {flange_back * MM:g} mm"

@@ -49,7 +49,7 @@ from . import _files, contact_plot, response_plot, stability_plot
 from ._progress import progress_bar
 from .config import defaults
 from .response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
-from .contact import parse_inclination
+from .contact import inclination_text
 from .study import StabilityStudy
 from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, PARAMETER_UNITS
 from .vehicle_file import load_vehicle, preset_names
@@ -421,9 +421,8 @@ def _contact(results):
         return None
     vehicle, pair = results.vehicle, results.vehicle.contact_pair
     mm = 1e3
-    incline = parse_inclination(pair["inclination"])
     rows = [("wheel / rail", f"{pair['wheel']} / {pair['rail']}", ""),
-            ("rail inclination", f"1:{1 / incline:g}" if incline else "0 (upright)", "-"),
+            ("rail inclination", inclination_text(pair["inclination"]), "-"),
             ("track gauge", pair["gauge"] * mm, "mm"),
             ("flange-back distance", pair["flange_back"] * mm, "mm"),
             ("amplitude of gamma", pair["amplitude"] * mm, "mm"),

@@ -14,7 +14,7 @@ from importlib import resources
 from pathlib import Path
 
 from . import _validate
-from .contact import PAIR_DEFAULTS, contact_parameters, parse_inclination
+from .contact import PAIR_DEFAULTS, contact_parameters, inclination_text
 from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, Vehicle, VehicleError
 
 __all__ = ["load_vehicle", "preset_names", "vehicle_from_dict"]
@@ -158,11 +158,10 @@ def _derive_contact(data, source):
                                   E=settings["E"], nu=settings["nu"])
     except (ValueError, TypeError) as error:
         raise VehicleError(f"{source}: [contact] profiles: {error}") from None
-    incl = parse_inclination(settings["inclination"])
     origin = (f"derived (railss.contact) from {settings['wheel']} on {settings['rail']} at "
-              f"1:{1 / incl:g}, gauge {settings['gauge'] * 1e3:g} mm, flange-back "
-              f"{settings['flange_back'] * 1e3:g} mm, r0 {wheelset['r0']:g} m, Q "
-              f"{contact['Q']:g} N")
+              f"{inclination_text(settings['inclination'])}, gauge "
+              f"{settings['gauge'] * 1e3:g} mm, flange-back {settings['flange_back'] * 1e3:g} "
+              f"mm, r0 {wheelset['r0']:g} m, Q {contact['Q']:g} N")
     what = {"gamma": f"EN 15302 equivalent conicity at {settings['amplitude'] * 1e3:g} mm",
             "c_g": "lateral gravitational stiffness from the contact-angle difference",
             "c_gpsi": "gravitational yaw stiffness -2 Q e delta_0",

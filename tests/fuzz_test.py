@@ -322,3 +322,46 @@ def test_a_real_process_shows_no_traceback(argv, code):
         assert "Traceback" not in done.stderr
         assert (folder / "user.txt").read_text() == "the user's notes"
         assert not (folder / "s.csv").exists()
+
+
+#: Values a vehicle file's wheel/rail pair may be given by hand: good, edge and bad.
+pair_values = st.one_of(bad_numbers, st.sampled_from(
+    ["1:40", "1:20", "1:0", "1:inf", "0", "1:-40", "S1002", "60E1", "54E1", "nope", "1.435",
+     1 / 40, 0.0, 1.435, 1.36, 0.003, 210e9, 0.3, 2.0]))
+pair_keys = st.sampled_from(["wheel", "rail", "inclination", "gauge", "flange_back",
+                             "amplitude", "E", "nu"])
+
+
+#: Each example derives a contact from profiles (about 0.3 s): a third of the profile's count.
+@settings(suppress_health_check=[HealthCheck.too_slow],
+          max_examples=max(1, settings().max_examples // 3))
+@given(changes=st.dictionaries(pair_keys, pair_values, min_size=1, max_size=2))
+def test_any_contact_pair_of_a_vehicle_file_is_a_vehicle_or_a_vehicle_error(changes):
+    """railss.vehicle_from_dict, the [contact] derivation (railss.vehicle_file): a pair's
+    settings out of range, of the wrong type or naming no profile are refused naming the
+    source; what loads has the finite contact keys of a vehicle."""
+    data = railss.load_vehicle("manchester").to_dict()
+    data["contact"].update(changes)
+    try:
+        vehicle = railss.vehicle_from_dict(data, source="fuzzed.toml")
+    except railss.VehicleError as error:
+        assert str(error).startswith("fuzzed.toml") and "np.float64" not in str(error)
+        return
+    assert all(math.isfinite(getattr(vehicle, k)) for k in railss.vehicle.CONTACT_DERIVED)
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow],
+          max_examples=max(1, settings().max_examples // 4))
+@given(gamma=st.floats(0.0, 0.6), v_max=st.floats(20.0, 300.0))
+def test_any_result_stands_alone_as_a_table_and_plots(gamma, v_max):
+    """The result convention (docs/architecture.md) for any vehicle and range: to_pandas()
+    carries no DataFrame.attrs, and plot() returns a Figure."""
+    import matplotlib.pyplot as plt
+
+    vehicle = SEED.replace(gamma=gamma)
+    result = railss.critical_speed(vehicle, v_min=1.0, v_max=v_max)
+    for item in (result, result.crossings, railss.modes(vehicle, v_max / 2)):
+        assert item.to_pandas().attrs == {}
+        figure = item.plot()
+        assert isinstance(figure, plt.Figure)
+        plt.close(figure)

@@ -27,7 +27,7 @@ Pa, rad); profile files are in millimetres, as profile measuring devices write t
 """
 
 from .pair import PAIR_DEFAULTS
-from .profiles import (Profile, parse_inclination, profile_names, rail_profile,
+from .profiles import (Profile, inclination_text, parse_inclination, profile_names, rail_profile,
                        read_profile_csv, wheel_profile)
 from .geometry import ContactGeometry, contact_geometry
 from .conicity import EquivalentConicity, equivalent_conicity
@@ -35,6 +35,6 @@ from .creep import creep_coefficients, hertz_ellipse, kalker_coefficients
 from .parameters import contact_parameters
 
 __all__ = ["Profile", "ContactGeometry", "EquivalentConicity", "wheel_profile", "rail_profile",
-           "read_profile_csv", "profile_names", "parse_inclination", "contact_geometry", "equivalent_conicity",
+           "read_profile_csv", "profile_names", "parse_inclination", "inclination_text", "contact_geometry", "equivalent_conicity",
            "hertz_ellipse", "kalker_coefficients", "creep_coefficients", "contact_parameters",
            "PAIR_DEFAULTS"]

@@ -5,7 +5,10 @@ docs/contact.md section 1. A :class:`Profile` is a height ``z(y)`` over a latera
 devices write them.
 """
 
+import difflib
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -246,6 +249,13 @@ def parse_inclination(value):
     return value
 
 
+def inclination_text(value):
+    """A rail inclination as people write it: ``"1:40"`` for a tangent of 0.025, ``"0
+    (upright)"`` for an upright rail (``value`` as :func:`parse_inclination` takes it)."""
+    tangent = parse_inclination(value)
+    return f"1:{1 / tangent:g}" if tangent > 0 else "0 (upright)"
+
+
 def _cone(taper):
     """A plain cone of conicity ``taper`` with a 70-degree flank flange 32 mm inside the taping
     line and 28 mm high (so that cone checks reach flange contact)."""
@@ -295,6 +305,9 @@ def _profile(name_or_path, kind):
             raise ValueError(f"{name_or_path.name} is a {name_or_path.kind} profile, not a "
                              f"{kind} profile")
         return name_or_path
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise ValueError(f"a {kind} profile is a name, a CSV file path or a Profile, got "
+                         f"{_validate.show(name_or_path)}")
     text = str(name_or_path).strip()
     key = text.upper() if kind == "wheel" else text
     if kind == "wheel" and key == "S1002":
@@ -318,11 +331,13 @@ def _profile(name_or_path, kind):
         z = np.where(np.abs(u) <= crown, -(radius - np.sqrt(np.maximum(radius ** 2 - u ** 2, 0))),
                      -(radius - math.sqrt(radius ** 2 - crown ** 2)) - (np.abs(u) - crown) * 20)
         return Profile("knife-edge", "rail", u * 1e-3, z * 1e-3, source=_RAILS["knife-edge"])
-    from pathlib import Path
-    if Path(text).is_file():
+    try:
+        is_file = Path(text).is_file()
+    except OSError:  # a name too long for a path, say: no such file
+        is_file = False
+    if is_file:
         return read_profile_csv(text, kind)
     names = profile_names(kind)
-    import difflib
     close = difflib.get_close_matches(text, names, n=2, cutoff=0.5)
     hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
     raise ValueError(f"unknown {kind} profile {text!r}{hint} (built in: {', '.join(names)}; "
