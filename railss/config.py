@@ -14,7 +14,12 @@ Keys are ``"topic.name"``:
     The search of :func:`railss.critical_speed`: ``v_min``, ``v_max`` [m/s], ``tol`` [m/s],
     ``n_grid`` (grid speeds of the grid method), ``method`` (``"auto"``, ``"exact"`` or
     ``"grid"``) and ``exact_max_states`` (the largest state count ``"auto"`` solves exactly).
-    The function reads them when an argument is left out.
+    The function reads them when an argument is left out; :func:`railss.pole_locus` and
+    :func:`railss.solve_parameter` read ``tol`` [m/s] too.
+``sensitivity.*``
+    :func:`railss.sensitivity`: ``rel_step`` [-], the relative step ``h`` of the central
+    differences, and ``tol`` [m/s], the tolerance of each critical speed (small, since
+    differences of them are taken).
 ``parameter_study.*``
     ``n_grid``: the grid speeds of each variant's critical-speed search in
     :func:`railss.parameter_study` (the grid method, refined by Newton's method).
@@ -34,6 +39,17 @@ Keys are ``"topic.name"``:
     The default time step of :func:`railss.simulate` (:func:`railss.response.default_dt`):
     ``samples_per_wavelength``, samples per period of the shortest track wavelength, and
     ``pole_step``, the largest step in time constants ``1/|p|`` of the fastest pole.
+``sobol.*``
+    The confidence intervals of :func:`railss.sobol_indices` and :func:`railss.sobol_analysis`:
+    ``conf_level`` [-] and ``num_resamples`` (bootstrap resamples).
+``contact.*``
+    The wheel/rail pair of :mod:`railss.contact` (:func:`railss.contact_geometry`,
+    :func:`railss.contact_parameters`, ``railss conicity`` and a vehicle file's ``[contact]``
+    table, through :data:`railss.contact.PAIR_DEFAULTS`): rail ``inclination`` [-] (a tangent,
+    1:40), track ``gauge`` [m] (14 mm below the rail tops), wheelset ``flange_back`` distance
+    [m], ``amplitude`` [m] of the equivalent conicity and ``c_g``, rolling radius ``r0`` [m] of
+    the profile geometry (a vehicle file's pair takes the vehicle's ``wheelset.r0`` instead),
+    and steel's Young's modulus ``E`` [Pa] and Poisson's ratio ``nu`` [-] (Hertz, Kalker).
 ``report.*``
     Presentation: ``dpi`` of the PNG figures, ``n_modes_shown`` (rows per mode table),
     ``n_sensitivity_shown`` (bars of the tornado chart).
@@ -55,6 +71,11 @@ _DEFAULTS = {
     # grid search (docs/stability.md, "Critical speed").
     "critical_speed.method": "auto",
     "critical_speed.exact_max_states": 40,
+
+    # Central differences of the critical speed: h = 1 % and each speed to 1e-6 m/s, so that
+    # the rounding of the searches stays far below the differences.
+    "sensitivity.rel_step": 0.01,
+    "sensitivity.tol": 1e-6,
 
     # Parameter studies: the grid of each variant's critical-speed search (grid method).
     "parameter_study.n_grid": 24,
@@ -83,6 +104,18 @@ _DEFAULTS = {
     "simulate.samples_per_wavelength": 40,
     "simulate.pole_step": 0.5,
 
+    "sobol.conf_level": 0.95,
+    "sobol.num_resamples": 200,
+
+    # The wheel/rail pair (docs/contact.md sections 2 and 5).
+    "contact.inclination": 1 / 40,
+    "contact.gauge": 1.435,
+    "contact.flange_back": 1.360,
+    "contact.amplitude": 3e-3,
+    "contact.r0": 0.46,
+    "contact.E": 210e9,
+    "contact.nu": 0.3,
+
     "report.dpi": 110,
     "report.n_modes_shown": 8,
     "report.n_sensitivity_shown": 14,
@@ -108,8 +141,8 @@ def set_defaults(topic, **keywords):
     ----------
     topic : str
         The part before the dot of a key of :data:`defaults`: ``"critical_speed"``,
-        ``"parameter_study"``, ``"study"``, ``"track"``, ``"simulate"``, ``"report"`` or
-        ``"cli"``.
+        ``"sensitivity"``, ``"parameter_study"``, ``"study"``, ``"track"``, ``"simulate"``,
+        ``"sobol"``, ``"contact"``, ``"report"`` or ``"cli"``.
     **keywords
         New values, by name within the topic (the units of :data:`defaults`).
 

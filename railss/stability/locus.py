@@ -11,7 +11,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
-from .. import _dense
+from .. import _dense, _validate
+from ..config import defaults
 from ..model import linear_model
 from ..vehicle_file import load_vehicle
 from .critical import CriticalSpeed, critical_speed
@@ -120,7 +121,7 @@ class PoleLocus:
         return pole_locus_plot(self, **kwargs)
 
 
-def pole_locus(vehicle, speeds, tol=1e-3):
+def pole_locus(vehicle, speeds, tol=None):
     """The root locus versus speed: every pole followed from speed to speed as one branch.
 
     Eigenpairs are computed in one batched solve and matched between neighbouring speeds by
@@ -136,8 +137,9 @@ def pole_locus(vehicle, speeds, tol=1e-3):
     speeds : array_like
         At least two strictly increasing forward speeds [m/s], each > 0. The finer the grid,
         the surer the matching where mode shapes change fast.
-    tol : float
-        Tolerance of the critical speed stored in the locus [m/s].
+    tol : float, optional
+        Tolerance of the critical speed stored in the locus [m/s] (default
+        ``railss.defaults["critical_speed.tol"]``, 1e-3).
 
     Returns
     -------
@@ -151,7 +153,9 @@ def pole_locus(vehicle, speeds, tol=1e-3):
     (231, 34)
     """
     vehicle = load_vehicle(vehicle)
-    speeds = np.asarray(speeds, dtype=float)
+    tol = _validate.number(defaults["critical_speed.tol"] if tol is None else tol, "tol", "m/s",
+                           positive=True)
+    speeds = _validate.array(speeds, "speeds", "m/s")
     if speeds.ndim != 1 or len(speeds) < 2 or np.any(np.diff(speeds) <= 0):
         raise ValueError("speeds must be at least two strictly increasing speeds [m/s], got "
                          f"{np.array2string(speeds, threshold=6)}")

@@ -16,6 +16,7 @@ from scipy import optimize
 
 from .. import _dense, _validate
 from .._progress import progress_bar
+from ..config import defaults
 from ..model import linear_model
 from ..vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, parameter_names
 from ..vehicle_file import load_vehicle
@@ -269,7 +270,7 @@ def _status_text(result):
     return f"unstable from {result.v_min:g} m/s"
 
 
-def solve_parameter(vehicle, parameter, critical_speed, bracket=None, tol=1e-3, **kwargs):
+def solve_parameter(vehicle, parameter, critical_speed, bracket=None, tol=None, **kwargs):
     """The value of a parameter for which the vehicle's critical speed is a given one.
 
     Brent's method on the parameter, each step a :func:`critical_speed` to ``tol / 10``
@@ -286,8 +287,9 @@ def solve_parameter(vehicle, parameter, critical_speed, bracket=None, tol=1e-3, 
     bracket : (float, float), optional
         Values of the parameter (in its unit) between which the critical speed passes the
         target. Default: a tenth and ten times the vehicle's value (which must then be > 0).
-    tol : float
-        The critical speed at the returned value is within ``tol`` of the target [m/s].
+    tol : float, optional
+        The critical speed at the returned value is within ``tol`` of the target [m/s]
+        (default ``railss.defaults["critical_speed.tol"]``, 1e-3).
     **kwargs
         Passed to :func:`critical_speed` (``v_min``, ``v_max`` [m/s], ``n_grid``); ``v_max``
         defaults to ``max(2 * critical_speed, 150)``.
@@ -312,10 +314,9 @@ def solve_parameter(vehicle, parameter, critical_speed, bracket=None, tol=1e-3, 
     """
     vehicle = load_vehicle(vehicle)
     names = parameter_names(parameter)
-    target = float(critical_speed)
-    if not (math.isfinite(target) and target > 0):
-        raise ValueError(f"the wanted critical speed must be > 0 m/s, got "
-                         f"{_validate.show(critical_speed)}")
+    tol = _validate.number(defaults["critical_speed.tol"] if tol is None else tol, "tol", "m/s",
+                           positive=True)
+    target = _validate.number(critical_speed, "the wanted critical speed", "m/s", positive=True)
     kwargs.setdefault("v_max", max(2 * target, 150.0))
     name, unit, _ = _describe(names)
 
@@ -379,7 +380,7 @@ class SensitivityTable(ResultTable):
         return sensitivity_plot(self, **kwargs)
 
 
-def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=False, **kwargs):
+def sensitivity(vehicle, parameters=None, rel_step=None, tol=None, progress=False, **kwargs):
     """Relative change of the critical speed per relative change of each parameter.
 
     The elasticity ``(p / v_cr) d v_cr / d p`` by central differences: ``(v_cr(p (1 + h)) -
@@ -394,10 +395,12 @@ def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=Fals
         Numeric parameter names; default every numeric parameter that is not zero and finite
         (so the optional elements appear when fitted; ``k_yd = inf``, rigid mountings, does
         not).
-    rel_step : float
-        Relative step ``h`` [-], ``0 < h < 1``.
-    tol : float
-        Tolerance of each critical speed [m/s]; small, since differences of them are taken.
+    rel_step : float, optional
+        Relative step ``h`` [-], ``0 < h < 1`` (default
+        ``railss.defaults["sensitivity.rel_step"]``, 0.01).
+    tol : float, optional
+        Tolerance of each critical speed [m/s]; small, since differences of them are taken
+        (default ``railss.defaults["sensitivity.tol"]``, 1e-6).
     progress : bool or None
         A progress bar on stderr: True always, False (default) never, None only on a
         terminal.
@@ -420,6 +423,10 @@ def sensitivity(vehicle, parameters=None, rel_step=0.01, tol=1e-6, progress=Fals
         infinite.
     """
     vehicle = load_vehicle(vehicle)
+    rel_step = _validate.number(defaults["sensitivity.rel_step"] if rel_step is None
+                                else rel_step, "rel_step")
+    tol = _validate.number(defaults["sensitivity.tol"] if tol is None else tol, "tol", "m/s",
+                           positive=True)
     if not (0 < rel_step < 1):
         raise ValueError(f"rel_step must be between 0 and 1, got {_validate.show(rel_step)}")
     values = vehicle.parameters()
