@@ -14,7 +14,9 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
+from . import _validate
 from ._results import ResultTable
+from .config import defaults
 from .designs import distributions_of, sample_design, unit_problem
 from .variants import ParameterStudy, parameter_study
 
@@ -59,8 +61,8 @@ class SobolIndices(ResultTable):
         return sobol_indices_plot(self, **kwargs)
 
 
-def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.95,
-                   num_resamples=200, seed=0):
+def sobol_analysis(table, distributions, output="critical_speed", conf_level=None,
+                   num_resamples=None, seed=0):
     """Sobol' indices of one output of a study on Saltelli's design (SALib's estimator).
 
     Parameters
@@ -72,10 +74,12 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.9
         The design's distributions (only their names and order are used).
     output : str
         The column analysed, e.g. ``"critical_speed"`` [m/s]; every value must be finite.
-    conf_level : float
-        Confidence level of the intervals, ``0 < conf_level < 1``.
-    num_resamples : int
-        Bootstrap resamples of the intervals.
+    conf_level : float, optional
+        Confidence level of the intervals, ``0 < conf_level < 1`` [-] (default
+        ``railss.defaults["sobol.conf_level"]``, 0.95).
+    num_resamples : int, optional
+        Bootstrap resamples of the intervals (default
+        ``railss.defaults["sobol.num_resamples"]``, 200).
     seed : int or None
         Seed of the bootstrap.
 
@@ -96,6 +100,9 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.9
     """
     from SALib.analyze import sobol as salib_sobol
 
+    conf_level = _conf_level(conf_level)
+    num_resamples = _validate.count(defaults["sobol.num_resamples"] if num_resamples is None
+                                    else num_resamples, "num_resamples")
     names = list(distributions)
     if isinstance(table, ParameterStudy):
         table = table.table
@@ -122,7 +129,16 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=0.9
     return SobolIndices(frame, output=output, conf_level=conf_level, n_evaluations=len(y))
 
 
-def sobol_indices(vehicle, distributions, n, seed=0, conf_level=0.95, output="critical_speed",
+def _conf_level(conf_level):
+    """``conf_level`` [-], or ``defaults["sobol.conf_level"]`` when None, checked."""
+    conf_level = _validate.number(defaults["sobol.conf_level"] if conf_level is None
+                                  else conf_level, "conf_level")
+    if not 0 < conf_level < 1:
+        raise ValueError(f"conf_level must be between 0 and 1, got {_validate.show(conf_level)}")
+    return conf_level
+
+
+def sobol_indices(vehicle, distributions, n, seed=0, conf_level=None, output="critical_speed",
                   **kwargs):
     """First and total Sobol' indices of the critical speed over parameter distributions.
 
@@ -141,8 +157,9 @@ def sobol_indices(vehicle, distributions, n, seed=0, conf_level=0.95, output="cr
         Base sample count N (a power of 2 keeps the Sobol' points balanced).
     seed : int or None
         Seed of the design and of the bootstrap.
-    conf_level : float
-        Confidence level of the intervals.
+    conf_level : float, optional
+        Confidence level of the intervals [-] (default ``railss.defaults["sobol.conf_level"]``,
+        0.95).
     output : str
         The study column analysed (default ``"critical_speed"`` [m/s]).
     **kwargs
@@ -169,6 +186,7 @@ def sobol_indices(vehicle, distributions, n, seed=0, conf_level=0.95, output="cr
     'gamma'
     """
     distributions_of(distributions)
+    conf_level = _conf_level(conf_level)  # before the study, not after it
     design = sample_design(distributions, n, method="saltelli", seed=seed)
     table = parameter_study(vehicle, design, **kwargs)
     return sobol_analysis(table, distributions, output=output, conf_level=conf_level,
