@@ -325,7 +325,7 @@ def _check_samples(samples):
 
 
 def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size=None,
-                    out=None, resume=False, ride_speeds=(), track="fra5", v_min=None,
+                    out=None, resume=False, ride_speeds=(), track=None, v_min=None,
                     v_max=None, tol=None, n_grid=None, progress=False):
     """The critical speed (and ride index) of every vehicle variant of a design.
 
@@ -361,8 +361,9 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     ride_speeds : sequence of float
         Speeds of Sperling's ride index [m/s], each > 0 (default: none; each costs about ten
         critical speeds).
-    track : str
-        Track PSD class of the ride index (:func:`railss.track_psd`).
+    track : str, optional
+        Track PSD class of the ride index (:func:`railss.track_psd`; default
+        ``railss.defaults["study.track"]``, "fra5").
     v_min, v_max, tol, n_grid
         Of :func:`railss.critical_speed`'s grid method: speed range [m/s], tolerance [m/s],
         grid size (defaults ``railss.defaults["critical_speed.v_min"]``, ``[".v_max"]``,
@@ -413,6 +414,7 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     if len(set(map(_ride_column, ride_speeds))) != len(ride_speeds):
         raise ValueError(f"ride speeds repeat: {ride_speeds}")
     if ride_speeds:
+        track = defaults["study.track"] if track is None else track
         track_psd(track)  # an unknown class fails here, not in every variant
         if vehicle.layout != "vehicle":
             raise ValueError(f"the ride index needs a carbody: layout {vehicle.layout!r} has "
