@@ -13,7 +13,7 @@ from scipy import optimize, special
 
 from .. import _validate
 from .checks import number_array
-from .pair import PAIR_DEFAULTS
+from .pair import setting
 from .profiles import rail_profile, wheel_profile
 
 __all__ = ["hertz_ellipse", "kalker_coefficients", "creep_coefficients"]
@@ -39,7 +39,7 @@ def _load(Q):
     return number_array(Q, "normal load Q", "N")
 
 
-def hertz_ellipse(Q, A, B, E=PAIR_DEFAULTS["E"], nu=PAIR_DEFAULTS["nu"]):
+def hertz_ellipse(Q, A, B, E=None, nu=None):
     """Semi-axes of the Hertz contact ellipse for the gap ``z = A x^2 + B y^2``.
 
     Two bodies of the same material (Johnson, Contact Mechanics, section 4.2): with
@@ -54,17 +54,17 @@ def hertz_ellipse(Q, A, B, E=PAIR_DEFAULTS["E"], nu=PAIR_DEFAULTS["nu"]):
         Normal load [N], > 0.
     A, B : float
         Curvature sums [1/m] along the rolling direction (``x``) and laterally (``y``), > 0.
-    E : float
-        Young's modulus [Pa] (steel: 210e9).
-    nu : float
-        Poisson's ratio [-] (steel: 0.3).
+    E : float, optional
+        Young's modulus [Pa] (default ``railss.defaults["contact.E"]``, 210e9: steel).
+    nu : float, optional
+        Poisson's ratio [-] (default ``railss.defaults["contact.nu"]``, 0.3: steel).
 
     Returns
     -------
     (a, b) : floats or arrays
         Semi-axes [m], ``a`` along the rolling direction, ``b`` lateral.
     """
-    E, nu = elastic_constants(E, nu)
+    E, nu = elastic_constants(setting("E", E), setting("nu", nu))
     A = _validate.number(A, "curvature sum A", "1/m", finite=False)
     B = _validate.number(B, "curvature sum B", "1/m", finite=False)
     if not (A > 0 and B > 0 and math.isfinite(A) and math.isfinite(B)):
@@ -134,7 +134,7 @@ def _kalker_grid():
 _KALKER_RATIO, _KALKER_VALUES = _kalker_grid()
 
 
-def kalker_coefficients(a_over_b, nu=PAIR_DEFAULTS["nu"]):
+def kalker_coefficients(a_over_b, nu=None):
     """Kalker's linear creep coefficients ``(C11, C22, C23, C33)`` for an ellipse ``a/b``.
 
     Interpolated in Kalker's table (:data:`KALKER_TABLE`): linearly in ``g`` (``a/b`` for
@@ -145,8 +145,8 @@ def kalker_coefficients(a_over_b, nu=PAIR_DEFAULTS["nu"]):
     ----------
     a_over_b : float
         Semi-axis ratio, ``a`` along the rolling direction [-], in [0.1, 10].
-    nu : float
-        Poisson's ratio [-], in [0, 0.5].
+    nu : float, optional
+        Poisson's ratio [-], in [0, 0.5] (default ``railss.defaults["contact.nu"]``, 0.3).
 
     Returns
     -------
@@ -156,7 +156,7 @@ def kalker_coefficients(a_over_b, nu=PAIR_DEFAULTS["nu"]):
     ratio = _validate.number(a_over_b, "a/b", "-", finite=False)
     if not (math.isfinite(ratio) and 0.1 - 1e-12 <= ratio <= 10 + 1e-9):
         raise ValueError(f"a/b = {a_over_b!r} is outside Kalker's table (0.1 to 10)")
-    nu = _validate.number(nu, "Poisson's ratio nu", "-", finite=False)
+    nu = _validate.number(setting("nu", nu), "Poisson's ratio nu", "-", finite=False)
     if not (math.isfinite(nu) and 0 <= nu <= 0.5):
         raise ValueError(f"Poisson's ratio nu must be in [0, 0.5], got {nu!r}")
     # interpolate in g of the tabulated half (linear in a/b below 1, in b/a above)
@@ -170,7 +170,7 @@ def kalker_coefficients(a_over_b, nu=PAIR_DEFAULTS["nu"]):
     return tuple(float(v) for v in at_g @ weights)
 
 
-def creep_coefficients(Q, A, B, E=PAIR_DEFAULTS["E"], nu=PAIR_DEFAULTS["nu"]):
+def creep_coefficients(Q, A, B, E=None, nu=None):
     """Kalker's linear creep coefficients ``f11, f22, f23, f33`` of one wheel's contact.
 
     ``f11 = G a b C11`` [N], ``f22 = G a b C22`` [N], ``f23 = G (ab)^(3/2) C23`` [N m],
@@ -183,8 +183,9 @@ def creep_coefficients(Q, A, B, E=PAIR_DEFAULTS["E"], nu=PAIR_DEFAULTS["nu"]):
         Normal load [N].
     A, B : float
         Curvature sums [1/m] along and across the rolling direction.
-    E, nu : float
-        Young's modulus [Pa], Poisson's ratio [-].
+    E, nu : float, optional
+        Young's modulus [Pa], Poisson's ratio [-] (defaults ``railss.defaults["contact.E"]``,
+        ``["contact.nu"]``: 210e9, 0.3).
 
     Returns
     -------
@@ -192,6 +193,7 @@ def creep_coefficients(Q, A, B, E=PAIR_DEFAULTS["E"], nu=PAIR_DEFAULTS["nu"]):
         ``a``, ``b`` [m], ``C11 .. C33`` [-], ``f11`` [N], ``f22`` [N], ``f23`` [N m],
         ``f33`` [N m^2].
     """
+    E, nu = elastic_constants(setting("E", E), setting("nu", nu))
     a, b = hertz_ellipse(Q, A, B, E, nu)
     C11, C22, C23, C33 = kalker_coefficients(a / b, nu)
     G = E / (2 * (1 + nu))

@@ -14,7 +14,7 @@ import pandas as pd
 
 from .. import _validate
 from .checks import number_array
-from .pair import PAIR_DEFAULTS
+from .pair import setting
 from .._results import ResultTable
 from .profiles import parse_inclination, rail_profile, wheel_profile
 
@@ -276,10 +276,7 @@ def _solve_roll(left, right, y, tol=1e-9, evaluations=40):
     return p1, last["left"], last["right"]
 
 
-def contact_geometry(wheel, rail, gauge=PAIR_DEFAULTS["gauge"],
-                     inclination=PAIR_DEFAULTS["inclination"],
-                     flange_back=PAIR_DEFAULTS["flange_back"],
-                     r0=0.46, y=None, r0_right=None, wheel_right=None, rail_right=None,
+def contact_geometry(wheel, rail, gauge=None, inclination=None, flange_back=None, r0=None, y=None, r0_right=None, wheel_right=None, rail_right=None,
                      two_point_tol=1e-5):
     """Rigid wheel-rail contact over lateral wheelset displacements (docs/contact.md section 2).
 
@@ -292,14 +289,18 @@ def contact_geometry(wheel, rail, gauge=PAIR_DEFAULTS["gauge"],
     wheel, rail : Profile or str
         Left wheel and rail (:func:`wheel_profile`, :func:`rail_profile`); the right ones are
         their mirror images unless ``wheel_right`` / ``rail_right`` are given.
-    gauge : float
-        Track gauge [m], measured 14 mm below the top of the rails.
-    inclination : float or str
-        Rail inclination towards the track centre, a tangent or ``"1:40"`` [-].
-    flange_back : float
-        Distance between the wheels' inner faces [m].
-    r0 : float
-        Left wheel's rolling radius at its taping line [m].
+    gauge : float, optional
+        Track gauge [m], measured 14 mm below the top of the rails (default
+        ``railss.defaults["contact.gauge"]``, 1.435).
+    inclination : float or str, optional
+        Rail inclination towards the track centre, a tangent or ``"1:40"`` [-] (default
+        ``railss.defaults["contact.inclination"]``, 1/40).
+    flange_back : float, optional
+        Distance between the wheels' inner faces [m] (default
+        ``railss.defaults["contact.flange_back"]``, 1.360).
+    r0 : float, optional
+        Left wheel's rolling radius at its taping line [m] (default
+        ``railss.defaults["contact.r0"]``, 0.46).
     y : array_like, optional
         Lateral displacements of the wheelset to the left [m] (default -10..10 mm, 0.02 mm).
     r0_right : float, optional
@@ -331,6 +332,8 @@ def contact_geometry(wheel, rail, gauge=PAIR_DEFAULTS["gauge"],
     wheel, rail = wheel_profile(wheel), rail_profile(rail)
     wheel_r = wheel if wheel_right is None else wheel_profile(wheel_right)
     rail_r = rail if rail_right is None else rail_profile(rail_right)
+    gauge, flange_back, r0, inclination = (setting(name, value) for name, value in (
+        ("gauge", gauge), ("flange_back", flange_back), ("r0", r0), ("inclination", inclination)))
     gauge = _check_length(gauge, "gauge", 0.5, 2.5, _mm_hint)
     flange_back = _check_length(flange_back, "flange_back", 0.4, 2.5, _mm_hint)
     r0 = _check_length(r0, "r0", 0.1, 1.5, _mm_hint)

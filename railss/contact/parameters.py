@@ -1,7 +1,8 @@
 """Into the model: the vehicle's contact keys from a wheel/rail pair (docs/contact.md section 5).
 
 :func:`contact_parameters` gives ``gamma``, ``c_g``, ``c_gpsi`` and ``chi_*`` for
-``Vehicle.replace(**...)``; the pair's defaults are :data:`PAIR_DEFAULTS` (railss.contact.pair).
+``Vehicle.replace(**...)``; the pair's defaults are the ``contact.*`` keys of
+:data:`railss.defaults` (:data:`PAIR_DEFAULTS`, railss.contact.pair).
 """
 
 import math
@@ -12,7 +13,7 @@ from .. import _validate
 from .conicity import equivalent_conicity
 from .creep import creep_coefficients, curvature_sums, elastic_constants
 from .geometry import ContactGeometry, contact_geometry
-from .pair import PAIR_DEFAULTS
+from .pair import PAIR_DEFAULTS, setting
 
 __all__ = ["contact_parameters", "gravitational_stiffness", "PAIR_DEFAULTS", "PARAMETER_Y"]
 
@@ -22,10 +23,8 @@ PARAMETER_Y = np.round(np.arange(-0.012, 0.012 + 1e-9, 1e-4), 10)
 
 
 def contact_parameters(wheel="S1002", rail="60E1", Q=None,
-                       amplitude=PAIR_DEFAULTS["amplitude"], gauge=PAIR_DEFAULTS["gauge"],
-                       inclination=PAIR_DEFAULTS["inclination"],
-                       flange_back=PAIR_DEFAULTS["flange_back"], r0=0.46,
-                       E=PAIR_DEFAULTS["E"], nu=PAIR_DEFAULTS["nu"], y_contact=0.0,
+                       amplitude=None, gauge=None, inclination=None, flange_back=None,
+                       r0=None, E=None, nu=None, y_contact=0.0,
                        geometry=None, details=False):
     """The vehicle's contact keys from a wheel/rail pair (docs/contact.md section 5).
 
@@ -42,13 +41,16 @@ def contact_parameters(wheel="S1002", rail="60E1", Q=None,
         Profiles (:func:`wheel_profile`, :func:`rail_profile`).
     Q : float
         Wheel load [N].
-    amplitude : float
-        Wheelset lateral amplitude of the equivalent conicity [m].
-    gauge, inclination, flange_back, r0 : float
+    amplitude : float, optional
+        Wheelset lateral amplitude of the equivalent conicity [m] (default
+        ``railss.defaults["contact.amplitude"]``, 3e-3).
+    gauge, inclination, flange_back, r0 : float, optional
         Track gauge [m], rail inclination [-] or ``"1:N"``, flange-back distance [m], rolling
-        radius [m].
-    E, nu : float
-        Young's modulus [Pa] and Poisson's ratio [-].
+        radius [m] (defaults ``railss.defaults["contact.gauge"]``, ``["contact.inclination"]``,
+        ``["contact.flange_back"]``, ``["contact.r0"]``: 1.435, 1/40, 1.360, 0.46).
+    E, nu : float, optional
+        Young's modulus [Pa] and Poisson's ratio [-] (defaults
+        ``railss.defaults["contact.E"]``, ``["contact.nu"]``: 210e9, 0.3).
     y_contact : float
         Lateral displacement [m] of the Hertz/Kalker evaluation (0: centred).
     geometry : ContactGeometry, optional
@@ -66,11 +68,11 @@ def contact_parameters(wheel="S1002", rail="60E1", Q=None,
     Q = _validate.number(Q, "wheel load Q", "N", finite=False)
     if not (math.isfinite(Q) and Q > 0):
         raise ValueError(f"wheel load Q must be > 0 [N], got {Q!r}")
-    amplitude = _validate.number(amplitude, "amplitude", "m", finite=False)
+    amplitude = _validate.number(setting("amplitude", amplitude), "amplitude", "m", finite=False)
     if not (math.isfinite(amplitude) and 0 < amplitude <= 0.05):
         raise ValueError(f"amplitude must be in (0, 0.05] m, got {amplitude!r}"
                          + (" (millimetres? give metres)" if amplitude > 0.05 else ""))
-    E, nu = elastic_constants(E, nu)
+    E, nu = elastic_constants(setting("E", E), setting("nu", nu))
     if geometry is None:
         geometry = contact_geometry(wheel, rail, gauge=gauge, inclination=inclination,
                                     flange_back=flange_back, r0=r0, y=PARAMETER_Y)
