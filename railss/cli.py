@@ -259,14 +259,19 @@ def _add_conicity(commands):
                         "height [mm] (default: S1002)")
     p.add_argument("--rail", default="60E1", metavar="NAME|FILE.csv",
                    help="rail profile: 60E1, 54E1 or a CSV [mm] (default: 60E1)")
-    p.add_argument("--inclination", default="1:40", metavar="1:N",
-                   help="rail inclination (default: 1:40)")
-    p.add_argument("--gauge", type=float, default=1435.0, metavar="MM",
-                   help="track gauge [mm], 14 mm below the rail tops (default: 1435)")
-    p.add_argument("--flange-back", type=float, default=1360.0, metavar="MM",
-                   help="wheelset flange-back (back-to-back) distance [mm] (default: 1360)")
-    p.add_argument("--r0", type=float, default=460.0, metavar="MM",
-                   help="rolling radius at the taping line [mm] (default: 460)")
+    # the pair of railss.defaults["contact.*"], in the millimetres of the command line
+    inclination = f"1:{1 / defaults['contact.inclination']:g}"
+    gauge, flange_back, r0 = (defaults[f"contact.{name}"] * 1e3
+                              for name in ("gauge", "flange_back", "r0"))
+    p.add_argument("--inclination", default=inclination, metavar="1:N",
+                   help=f"rail inclination (default: {inclination})")
+    p.add_argument("--gauge", type=float, default=gauge, metavar="MM",
+                   help=f"track gauge [mm], 14 mm below the rail tops (default: {gauge:g})")
+    p.add_argument("--flange-back", type=float, default=flange_back, metavar="MM",
+                   help="wheelset flange-back (back-to-back) distance [mm] (default: "
+                        f"{flange_back:g})")
+    p.add_argument("--r0", type=float, default=r0, metavar="MM",
+                   help=f"rolling radius at the taping line [mm] (default: {r0:g})")
     p.add_argument("--amplitudes", type=_mm_range, default=_mm_range("1:8:0.5"),
                    metavar="START:STOP:STEP|A,B,..",
                    help="wheelset lateral amplitudes [mm] (default: 1:8:0.5)")
@@ -330,7 +335,7 @@ def build_parser():
                    help="exact: every crossing of the imaginary axis (bialternate "
                         "eigenproblem); grid: a faster search that can miss an interval "
                         "narrower than its step (default: exact for vehicles of up to "
-                        "40 states)")
+                        f"{defaults['critical_speed.exact_max_states']} states)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.set_defaults(run=_cmd_critical_speed)
 
@@ -408,8 +413,9 @@ def build_parser():
     _add_vehicle(p)
     p.add_argument("--speed", "-s", type=float, default=50.0, metavar="M/S",
                    help="forward speed [m/s] (default: 50)")
-    p.add_argument("--track", default="fra5", metavar="CLASS",
-                   help="track PSD: fra1..fra6, erri-low, erri-high (default: fra5)")
+    p.add_argument("--track", default=defaults["study.track"], metavar="CLASS",
+                   help="track PSD: fra1..fra6, erri-low, erri-high (default: "
+                        f"{defaults['study.track']})")
     p.add_argument("--x", type=float, default=0.0, metavar="M",
                    help="position ahead of the carbody centre [m] (default: 0)")
     p.add_argument("--z", type=float, default=0.0, metavar="M",
@@ -473,8 +479,9 @@ def _add_track(parser, default):
                         help="periodic amplitude [m] (default: 0.001)")
     parser.add_argument("--wavelength", type=float, default=20.0, metavar="M",
                         help="periodic wavelength [m] (default: 20)")
-    parser.add_argument("--length", type=float, default=5000.0, metavar="M",
-                        help="random profile period [m] (default: 5000)")
+    length = defaults["track.length"]
+    parser.add_argument("--length", type=float, default=length, metavar="M",
+                        help=f"random profile period [m] (default: {length:g})")
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="random profile seed (default: 0)")
 
