@@ -119,6 +119,44 @@ def _simulate_dt(wavelength):
     return observe
 
 
+def _sensitivity_tol(monkeypatch):
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def spy(vehicle, **kwargs):
+        seen.append(kwargs["tol"])
+        raise Stop
+
+    monkeypatch.setattr(railss.stability.parametric, "critical_speed", spy)
+    with pytest.raises(Stop):
+        railss.sensitivity("seed", ["gamma"])
+    return seen[-1]
+
+
+def _sobol(monkeypatch):
+    spec = {name: ("uniform", -1.0, 1.0) for name in ("x1", "x2")}
+    design = railss.sample_design(spec, 64, "saltelli", seed=2)
+    x = design.to_numpy()
+    # seed 1: SALib leaves a seed of 0 unused (its bootstrap then differs from call to call)
+    indices = railss.sobol_analysis(design.assign(y=x[:, 0] + 0.5 * x[:, 1] ** 2), spec, "y",
+                                    seed=1)
+    return indices.conf_level, tuple(indices["S1_conf"].round(12))
+
+
+def _geometry(monkeypatch):
+    geometry = railss.contact_geometry("S1002", "60E1", y=[-1e-3, 0.0, 1e-3])
+    row = geometry.table.iloc[1]
+    return (geometry.e0, float(row["r_left"]), float(row["angle_left"]),
+            dict(railss.contact.PAIR_DEFAULTS))
+
+
+def _contact_parameters(monkeypatch):
+    return (tuple(railss.contact_parameters("S1002", "60E1", Q=1e5).values()),
+            dict(railss.contact.PAIR_DEFAULTS))
+
+
 #: key -> (observe(monkeypatch[, tmp_path_factory]), a new value)
 KEY_CHECKS = {
     "critical_speed.v_min": (lambda mp: _critical(), 70.0),
@@ -127,6 +165,9 @@ KEY_CHECKS = {
     "critical_speed.n_grid": (lambda mp: railss.critical_speed("seed", method="grid").n_grid, 3),
     "critical_speed.method": (lambda mp: _critical(), "grid"),
     "critical_speed.exact_max_states": (lambda mp: _critical(), 10),
+    "sensitivity.rel_step": (
+        lambda mp: railss.sensitivity("seed", ["gamma"], v_max=80.0).rel_step, 0.05),
+    "sensitivity.tol": (_sensitivity_tol, 1e-4),
     "parameter_study.n_grid": (_parameter_study_n_grid, 5),
     "study.v_range": (_study("speeds"), (10.0, 100.0)),
     "study.n_speeds": (_study("speeds"), 20),
@@ -142,6 +183,15 @@ KEY_CHECKS = {
     "track.points_per_wavelength": (lambda mp: track.random_profile("fra5", seed=1).x.size, 16),
     "simulate.samples_per_wavelength": (_simulate_dt(0.5), 20),
     "simulate.pole_step": (_simulate_dt(20.0), 0.25),
+    "sobol.conf_level": (_sobol, 0.5),
+    "sobol.num_resamples": (_sobol, 20),
+    "contact.gauge": (_geometry, 1.430),
+    "contact.inclination": (_geometry, 1 / 30),
+    "contact.flange_back": (_geometry, 1.355),
+    "contact.r0": (_geometry, 0.5),
+    "contact.amplitude": (_contact_parameters, 2e-3),
+    "contact.E": (_contact_parameters, 200e9),
+    "contact.nu": (_contact_parameters, 0.28),
     "report.dpi": (_png_width, 50),
     "report.n_modes_shown": (_modes_shown, 3),
     "report.n_sensitivity_shown": (_sensitivity_shown, 5),
@@ -184,6 +234,15 @@ def test_a_bad_config_value_is_refused_by_what_reads_it():
     railss.set_defaults("track", points_per_wavelength=2)
     with pytest.raises(ValueError, match=r"points_per_wavelength.*>= 5"):
         track.random_profile("fra5", seed=1)
+    railss.set_defaults("sensitivity", rel_step=True)
+    with pytest.raises(ValueError, match=r"rel_step must be .*True"):
+        railss.sensitivity("seed")
+    railss.set_defaults("sobol", num_resamples=True)
+    with pytest.raises(ValueError, match=r"num_resamples must be .*True"):
+        railss.sobol_analysis(pd.DataFrame({"y": [1.0]}), ["x"], "y")
+    railss.set_defaults("contact", gauge=True)
+    with pytest.raises(ValueError, match=r"gauge must be .*True"):
+        railss.contact_geometry("S1002", "60E1")
 
 
 # --- the same default in two places ----------------------------------------------------------
@@ -244,18 +303,15 @@ def _defaults_repeating_config():
     return found
 
 
-#: Real duplicates in modules this change did not touch: the lead moves them to config (then
-#: these xfail tests pass, strict, and must leave the list).
-TO_MOVE = [
-    ("pole_locus", "tol", "critical_speed.tol"),  # passed on to critical_speed
-    ("solve_parameter", "tol", "critical_speed.tol"),
-    ("parameter_study", "track", "study.track"),
-]
+#: Real duplicates still to move into config (none left: the literals of pole_locus,
+#: solve_parameter, sensitivity, parameter_study, sobol, contact and cli read it now).
+TO_MOVE = []
 #: The same value by coincidence, not the same default: nothing to move.
 COINCIDENCES = {
     ("damping_plot", "max_damping", "simulate.pole_step"),  # 0.5: a damping ratio, not a step
     ("critical_speed_histogram_plot", "bins", "critical_speed.method"),  # "auto" of numpy
     ("variants.FORMAT", None, "critical_speed.v_min"),  # 1: the version of a study's files
+    ("variants.CHUNK", None, "sobol.num_resamples"),  # 200: variants per chunk of a study
 }
 
 
@@ -271,16 +327,9 @@ def test_the_listed_coincidences_are_still_there():
     assert COINCIDENCES <= _defaults_repeating_config(), "remove what is gone from COINCIDENCES"
 
 
-@pytest.mark.xfail(strict=True, reason="a default of a module this change did not own; the "
-                                       "lead moves it to railss.config")
-@pytest.mark.parametrize("duplicate", TO_MOVE, ids=lambda d: f"{d[0]}.{d[1]}")
-def test_defaults_to_move_into_config(duplicate):
-    assert duplicate not in _defaults_repeating_config()
-
-
 def test_the_check_finds_a_planted_duplicate(monkeypatch):
-    monkeypatch.setitem(config.defaults, "track.length", 0.95)  # sobol's conf_level
-    assert ("sobol_analysis", "conf_level", "track.length") in _defaults_repeating_config()
+    monkeypatch.setitem(config.defaults, "track.length", 256)  # equivalent_conicity's n_nodes
+    assert ("equivalent_conicity", "n_nodes", "track.length") in _defaults_repeating_config()
 
 
 def test_the_moved_constants_read_config():
@@ -383,6 +432,36 @@ BOOL_CALLS = {
     "LinearWheelRail.force v": (lambda: _law().force(Q, Q, True, ETA), "speed"),
     "LinearWheelRail.force eta": (lambda: _law().force(Q, Q, 30.0, [True] * 4), "eta"),
     "layout_coordinates layout": (lambda: railss.model.layout_coordinates(True), "layout"),
+    # stability
+    "pole_locus speeds": (lambda: railss.pole_locus("seed", [True, 20.0]), "speeds"),
+    "pole_locus tol": (lambda: railss.pole_locus("seed", [10.0, 20.0], tol=True), "tol"),
+    "solve_parameter critical_speed": (lambda: railss.solve_parameter("seed", "gamma", True),
+                                       "wanted critical speed"),
+    "solve_parameter tol": (
+        lambda: railss.solve_parameter("seed", "gamma", 50.0, (0.05, 0.3), tol=True), "tol"),
+    "sensitivity rel_step": (lambda: railss.sensitivity("seed", rel_step=True), "rel_step"),
+    "sensitivity tol": (lambda: railss.sensitivity("seed", tol=True), "tol"),
+    # sobol
+    "sobol_analysis conf_level": (
+        lambda: railss.sobol_analysis(pd.DataFrame({"y": [1.0]}), ["x"], "y", conf_level=True),
+        "conf_level"),
+    "sobol_analysis num_resamples": (
+        lambda: railss.sobol_analysis(pd.DataFrame({"y": [1.0]}), ["x"], "y",
+                                      num_resamples=True), "num_resamples"),
+    "sobol_indices conf_level": (
+        lambda: railss.sobol_indices("seed", UNIFORM, 4, conf_level=True), "conf_level"),
+    # contact
+    **{f"contact_geometry {name}": (
+        lambda name=name: railss.contact_geometry("S1002", "60E1", **{name: True}), name)
+       for name in ("gauge", "inclination", "flange_back", "r0")},
+    **{f"contact_parameters {name}": (
+        lambda name=name: railss.contact_parameters("S1002", "60E1", Q=1e5, **{name: True}),
+        label) for name, label in (("amplitude", "amplitude"), ("E", "Young's modulus E"),
+                                   ("nu", "Poisson's ratio nu"))},
+    "hertz_ellipse E": (lambda: railss.hertz_ellipse(1e5, 1.0, 2.0, E=True), "Young's modulus"),
+    "kalker_coefficients nu": (lambda: railss.kalker_coefficients(1.0, nu=True), "Poisson"),
+    "creep_coefficients nu": (lambda: railss.creep_coefficients(1e5, 1.0, 2.0, nu=True),
+                              "Poisson"),
 }
 
 

@@ -5,8 +5,9 @@ docs/model.md); this package derives them from a wheel and a rail profile, a tra
 inclination and a wheelset's flange-back distance, with the methods docs/contact.md describes.
 One module per job, each importing only those listed before it:
 
-- :mod:`.pair`: :data:`PAIR_DEFAULTS`, the wheel/rail pair's default settings, and
-  :mod:`.checks`, the check of arrays of numbers (both import nothing of the package);
+- :mod:`.pair`: :data:`PAIR_DEFAULTS`, a read-only view of the wheel/rail pair's default
+  settings (the ``contact.*`` keys of :data:`railss.defaults`), and :mod:`.checks`, the check
+  of arrays of numbers (both import nothing of the package);
 - :mod:`.profiles`: :func:`wheel_profile`, :func:`rail_profile` (S1002, 60E1, 54E1, cones, a
   knife edge), :func:`read_profile_csv` (section 1);
 - :mod:`.geometry`: :func:`contact_geometry`, rigid contact at the minimum vertical gap over a
@@ -19,11 +20,11 @@ One module per job, each importing only those listed before it:
 - :mod:`.parameters`: :func:`contact_parameters`, the vehicle keys for
   ``Vehicle.replace(**...)`` (section 5).
 
-A leaf of railss: it imports only the utilities (railss._validate, railss._files), never the
-vehicle, the model or the stability analysis; the critical speed versus amplitude is
-:func:`railss.critical_speed_amplitude` (railss.stability). Units: SI throughout the API (m, N,
-Pa, rad); profile files are in millimetres, as profile measuring devices write them
-(docs/contact.md section 1).
+A leaf of railss: it imports only the utilities (railss._validate, railss._files,
+railss.config), never the vehicle, the model or the stability analysis; the critical speed
+versus amplitude is :func:`railss.critical_speed_amplitude` (railss.stability). Units: SI
+throughout the API (m, N, Pa, rad); profile files are in millimetres, as profile measuring
+devices write them (docs/contact.md section 1).
 """
 
 from .pair import PAIR_DEFAULTS
