@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _files, _validate
+from .config import defaults
 from .designs import METHODS, distributions_of, factorial_design, sample_design
 from .sobol import sobol_analysis
 from .stability import critical_speed
@@ -55,7 +56,7 @@ class StudySpec:
     ride_speeds : tuple of float
         Speeds of the ride index [m/s].
     track : str
-        Track class of the ride index.
+        Track class of the ride index (default ``railss.defaults["study.track"]``, "fra5").
     source : str
         The file read.
     """
@@ -159,7 +160,7 @@ def load_study_spec(path):
                      seed=seed, distributions=distributions, grid=grid,
                      chunk_size=data.get("chunk_size"),
                      options=dict(data.get("critical_speed", {})),
-                     ride_speeds=tuple(ride_speeds), track=str(outputs.get("track", "fra5")),
+                     ride_speeds=tuple(ride_speeds), track=str(outputs.get("track", defaults["study.track"])),
                      source=source)
 
 
