@@ -160,7 +160,8 @@ def load_study_spec(path):
                      seed=seed, distributions=distributions, grid=grid,
                      chunk_size=data.get("chunk_size"),
                      options=dict(data.get("critical_speed", {})),
-                     ride_speeds=tuple(ride_speeds), track=str(outputs.get("track", defaults["study.track"])),
+                     ride_speeds=tuple(ride_speeds),
+                     track=str(outputs.get("track", defaults["study.track"])),
                      source=source)
 
 
