@@ -276,7 +276,8 @@ def _solve_roll(left, right, y, tol=1e-9, evaluations=40):
     return p1, last["left"], last["right"]
 
 
-def contact_geometry(wheel, rail, gauge=None, inclination=None, flange_back=None, r0=None, y=None, r0_right=None, wheel_right=None, rail_right=None,
+def contact_geometry(wheel, rail, gauge=None, inclination=None, flange_back=None, r0=None,
+                     y=None, r0_right=None, wheel_right=None, rail_right=None,
                      two_point_tol=1e-5):
     """Rigid wheel-rail contact over lateral wheelset displacements (docs/contact.md section 2).
 
