@@ -121,9 +121,12 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=Non
             f"{int(bad.sum())} of {len(y)} variants have no finite {output} "
             f"({', '.join(f'{k}: {v}' for k, v in statuses.items())}): widen the speed range "
             f"or narrow the distributions so that every variant has one")
+    # SALib seeds its bootstrap only for a truthy seed ("if seed:"): seed 0 would draw from
+    # numpy's global state. A Generator is truthy and default_rng passes it through.
+    rng = None if seed is None else np.random.default_rng(seed)
     indices = salib_sobol.analyze(unit_problem(names), y, calc_second_order=False,
                                   conf_level=conf_level, num_resamples=num_resamples,
-                                  seed=seed)
+                                  seed=rng)
     frame = pd.DataFrame({"parameter": names, "S1": indices["S1"], "S1_conf": indices["S1_conf"],
                           "ST": indices["ST"], "ST_conf": indices["ST_conf"]})
     return SobolIndices(frame, output=output, conf_level=conf_level, n_evaluations=len(y))

@@ -62,3 +62,17 @@ def test_variants_without_a_critical_speed_are_named():
     spec = {"gamma": ("uniform", 0.01, 0.05), "c_sy": ("uniform", 1e4, 3e4)}
     with ThreadPoolExecutor(1) as pool, pytest.raises(ValueError, match="stable: "):
         railss.sobol_indices("seed", spec, 4, executor=pool, v_max=60)
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_the_intervals_are_reproducible_for_every_seed(seed):
+    """SALib seeds its bootstrap only for a truthy seed; railss's default seed 0 too must give
+    the same intervals twice (and a different seed other intervals)."""
+    names = ["x1", "x2", "x3"]
+    spec = {name: ("uniform", -math.pi, math.pi) for name in names}
+    design = railss.sample_design(spec, 64, "saltelli", seed=2)
+    table = design.assign(y=ishigami(design.to_numpy()))
+    first, again, other = (railss.sobol_analysis(table, spec, "y", seed=s).to_pandas()
+                           for s in (seed, seed, seed + 1))
+    assert first.equals(again)
+    assert not first["ST_conf"].equals(other["ST_conf"])
