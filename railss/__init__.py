@@ -39,7 +39,7 @@ _API = {
     "designs": ("factorial_design", "sample_design"),
     "variants": ("parameter_study",),
     "sobol": ("sobol_indices", "sobol_analysis"),
-    "stability_plot": ("pole_locus_plot", "pole_map_plot", "damping_plot",
+    "stability_plot": ("pole_locus_plot", "pole_map_plot", "damping_plot", "critical_speed_plot",
                        "critical_speed_sweep_plot", "stability_map_plot", "sensitivity_plot"),
     "response_plot": ("track_bode_plot", "time_response_plot"),
     "contact_plot": ("contact_geometry_plot", "equivalent_conicity_plot",
