@@ -56,12 +56,33 @@ _MODULES = tuple(_API) + ("cli", "_validate", "_files", "_dense", "_progress")
 
 __all__ = list(_MODULE_OF)
 
+#: Names that railss exported before its public surface became the API table (issue 15), and
+#: the module that holds them now: asking railss for one says where it went.
+_MOVED = {
+    **dict.fromkeys(('ContactGeometry', 'Profile', 'profile_names',), "contact"),
+    **dict.fromkeys(('KALKER_TABLE',), "contact.creep"),
+    **dict.fromkeys(('DISTRIBUTIONS', 'METHODS',), "designs"),
+    **dict.fromkeys(('COORDINATES', 'layout_coordinates',), "model"),
+    **dict.fromkeys(('MARKER',), "report_html"),
+    **dict.fromkeys(('CARBODY_OUTPUTS', 'POLE_STEP', 'SAMPLES_PER_WAVELENGTH', 'WHEELSET_OUTPUTS', 'default_dt', 'sperling_weight', 'track_delays',), "response"),
+    **dict.fromkeys(('bode_gain_phase', 'describe_output', 'output_unit', 'seed_critical_plot', 'seed_time_plot',), "response_plot"),
+    **dict.fromkeys(('damping_ratio',), "stability"),
+    **dict.fromkeys(('TIME_OUTPUTS',), "study"),
+    **dict.fromkeys(('StudySpec',), "study_file"),
+    **dict.fromkeys(('DEFAULT_BAND', 'MIN_POINTS', 'RandomProfile', 'SampledProfile', 'SinusoidalProfile', 'TrackPSD', 'TrackProfile', 'psd_names',), "track"),
+    **dict.fromkeys(('RESULT_COLUMNS',), "variants"),
+    **dict.fromkeys(('CONTACT_DERIVED', 'LAYOUTS', 'OPTIONAL_PARAMETERS', 'OPTIONAL_TABLES', 'PARAMETER_GROUPS', 'PARAMETER_UNITS', 'parameter_names',), "vehicle"),
+}
+
 
 def __getattr__(name):
     if name in _MODULE_OF:
         value = getattr(importlib.import_module(f"{__name__}.{_MODULE_OF[name]}"), name)
     elif name in _MODULES:
         value = importlib.import_module(f"{__name__}.{name}")
+    elif name in _MOVED:
+        raise AttributeError(f"railss.{name} is not in railss's API table (README.md): import "
+                             f"it from railss.{_MOVED[name]}")
     else:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     globals()[name] = value  # imported once

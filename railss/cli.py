@@ -87,11 +87,6 @@ def _save(figure, path):
     _files.save_figure(figure, path, dpi=150, bbox_inches="tight")
 
 
-def _figure_of(plot):
-    """The matplotlib Figure of a plot function's result (a Figure or a ControlPlot)."""
-    return getattr(plot, "figure", plot)
-
-
 def _cmd_locus(args):
     from .stability_plot import pole_locus_plot
     if args.n_speeds < 2 or not 0 < args.v_min < args.v_max:
@@ -100,7 +95,7 @@ def _cmd_locus(args):
     locus = pole_locus(load_vehicle(args.vehicle), _speeds(args))
     if args.csv:
         _files.write_csv(locus.to_pandas(), args.csv, index=False)
-    _save(_figure_of(pole_locus_plot(locus)), args.out)
+    _save(pole_locus_plot(locus), args.out)
     return 0
 
 
@@ -147,7 +142,7 @@ def _profile(args):
 def _cmd_bode(args):
     from .response_plot import track_bode_plot
     figure = track_bode_plot(load_vehicle(args.vehicle), args.speed, outputs=args.output)
-    _save(_figure_of(figure), args.out)
+    _save(figure, args.out)
     return 0
 
 
@@ -160,7 +155,7 @@ def _cmd_simulate(args):
     _files.write_csv(frame[["time", *result.input_labels, *result.output_labels]], args.out,
                      index=False)
     if args.plot:
-        _save(_figure_of(time_response_plot(result, outputs=args.output)), args.plot)
+        _save(time_response_plot(result, outputs=args.output), args.plot)
     return 0
 
 

@@ -1,7 +1,7 @@
 """Designs of parameter studies: which vehicle variants to evaluate (docs/study.md, "Designs").
 
 A design is a pandas DataFrame with one row per vehicle variant and one column per parameter
-(a numeric key of :data:`railss.PARAMETER_GROUPS`, or several joined by ``=`` that take the
+(a numeric key of :data:`railss.vehicle.PARAMETER_GROUPS`, or several joined by ``=`` that take the
 same value, e.g. ``"k_px=k_py"``). :func:`factorial_design` builds the full grid of given
 values; :func:`sample_design` draws quasi-random or random points from per-parameter
 distributions by the inverse transform of points in the unit cube (scipy.stats.qmc for Sobol'
@@ -58,7 +58,7 @@ def factorial_design(grid):
     Parameters
     ----------
     grid : mapping of str to sequence of float
-        ``{parameter: values}`` in the parameter's unit (:data:`railss.PARAMETER_UNITS`);
+        ``{parameter: values}`` in the parameter's unit (:data:`railss.vehicle.PARAMETER_UNITS`);
         ``"k_px=k_py"`` sets both together.
 
     Returns
@@ -168,7 +168,7 @@ def sample_design(distributions, n, method="sobol", seed=0):
     distributions : mapping of str to tuple
         ``{parameter: ("uniform", low, high) | ("normal", mean, sd[, low, high]) |
         ("lognormal", median, sigma[, low, high])}`` in the parameter's unit
-        (:data:`railss.PARAMETER_UNITS`; ``sigma`` is the standard deviation of ``ln x`` [-]).
+        (:data:`railss.vehicle.PARAMETER_UNITS`; ``sigma`` is the standard deviation of ``ln x`` [-]).
         ``"k_px=k_py"`` sets both together.
     n : int
         Number of points; for ``"saltelli"`` the base count N, giving ``N (D + 2)`` rows for

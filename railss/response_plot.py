@@ -12,12 +12,14 @@ import matplotlib
 import numpy as np
 from matplotlib import pyplot as plt
 
-from .response import WHEELSET_OUTPUTS, frequency_response, simulate
+from .response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS, frequency_response, simulate
 from .stability import critical_speed
 from .track import periodic_profile
 
 __all__ = ["track_bode_plot", "bode_gain_phase", "time_response_plot", "seed_time_plot", "seed_critical_plot",
-           "describe_output", "output_unit"]
+           "describe_output", "output_unit",
+           # the default outputs of track_bode_plot, defined in railss.response since issue 15
+           "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
 
 _COORDINATE = {"y": "lateral", "psi": "yaw", "phi": "roll"}
 _DERIVATIVE = {"": "", "dot": " rate", "ddot": " acceleration"}
@@ -49,8 +51,12 @@ def _axes_grid(ax, rows, cols, size):
     if ax is None:
         fig, ax = plt.subplots(rows, cols, figsize=size, squeeze=False, layout="constrained")
         return fig, ax
-    ax = np.asarray(ax, dtype=object).reshape(rows, cols)
-    return ax[0, 0].figure, ax
+    grid = np.asarray(ax, dtype=object)
+    if grid.size != rows * cols:
+        raise ValueError(f"ax must hold {rows} x {cols} axes for these outputs, got "
+                         f"{grid.size}")
+    grid = grid.reshape(rows, cols)
+    return grid[0, 0].figure, grid
 
 
 def bode_gain_phase(response):
@@ -91,7 +97,8 @@ def track_bode_plot(vehicle, speeds, outputs=None, omega=None, ax=None):
     speeds : float or sequence of float
         Forward speeds [m/s], overlaid (those of the responses, when they are given).
     outputs : sequence of str, optional
-        Output names (default :data:`WHEELSET_OUTPUTS`; :data:`CARBODY_OUTPUTS` for the
+        Output names (default :data:`railss.response.WHEELSET_OUTPUTS`;
+        :data:`railss.response.CARBODY_OUTPUTS` for the
         carbody). With given responses, some of their outputs (default all of them).
     omega : array_like, optional
         Angular frequencies [rad/s]; default 0.1 to 50 Hz. Not with given responses (they

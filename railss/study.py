@@ -60,9 +60,10 @@ def speed_grid(v_min=None, v_max=None, n=None):
         --v-max``).
     """
     low, high = defaults["study.v_range"]
-    return np.linspace(float(low if v_min is None else v_min),
-                       float(high if v_max is None else v_max),
-                       int(defaults["study.n_speeds"] if n is None else n))
+    low, high = _validate.speed_range(low if v_min is None else v_min,
+                                      high if v_max is None else v_max)
+    n = _validate.count(defaults["study.n_speeds"] if n is None else n, "n", minimum=2)
+    return np.linspace(low, high, n)
 
 
 def conicity_grid(gamma_min=None, gamma_max=None, n=None):
@@ -82,9 +83,11 @@ def conicity_grid(gamma_min=None, gamma_max=None, n=None):
         --gamma-max``).
     """
     low, high = defaults["study.gamma_range"]
-    return np.linspace(float(low if gamma_min is None else gamma_min),
-                       float(high if gamma_max is None else gamma_max),
-                       int(defaults["study.n_conicities"] if n is None else n))
+    low = _validate.number(low if gamma_min is None else gamma_min, "gamma_min", "-", minimum=0)
+    high = _validate.number(high if gamma_max is None else gamma_max, "gamma_max", "-",
+                            minimum=0)
+    n = _validate.count(defaults["study.n_conicities"] if n is None else n, "n", minimum=2)
+    return np.linspace(low, high, n)
 
 
 def _grid(values, name, positive):

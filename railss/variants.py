@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import _dense, _files
+from . import _dense, _files, _validate
 from ._progress import progress_bar
 from ._results import ResultTable
 from .config import defaults
@@ -343,7 +343,7 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         The base vehicle: a Vehicle, a preset name or a TOML file path.
     samples : pandas.DataFrame or mapping
         One row per variant, one column per numeric parameter in its unit
-        (:data:`railss.PARAMETER_UNITS`; ``"k_px=k_py"`` sets both), e.g. from
+        (:data:`railss.vehicle.PARAMETER_UNITS`; ``"k_px=k_py"`` sets both), e.g. from
         :func:`railss.sample_design`; a mapping ``{parameter: values}`` is the full-factorial
         grid of :func:`railss.factorial_design`.
     executor : concurrent.futures.Executor or dask.distributed.Client, optional
@@ -422,19 +422,20 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         if vehicle.layout != "vehicle":
             raise ValueError(f"the ride index needs a carbody: layout {vehicle.layout!r} has "
                              f"none (give no ride speeds, or use layout 'vehicle')")
-    given = dict(v_min=v_min, v_max=v_max, tol=tol)
-    options = {k: float(defaults[f"critical_speed.{k}"] if x is None else x)
-               for k, x in given.items()}
-    options["n_grid"] = int(defaults["parameter_study.n_grid"] if n_grid is None else n_grid)
+    v_min, v_max = _validate.speed_range(
+        defaults["critical_speed.v_min"] if v_min is None else v_min,
+        defaults["critical_speed.v_max"] if v_max is None else v_max)
+    tol = _validate.number(defaults["critical_speed.tol"] if tol is None else tol, "tol", "m/s",
+                           positive=True)
+    n_grid = _validate.count(defaults["parameter_study.n_grid"] if n_grid is None else n_grid,
+                             "n_grid", minimum=2)
+    options = dict(v_min=float(v_min), v_max=float(v_max), tol=float(tol), n_grid=n_grid)
     variant_critical_speed(vehicle, options)  # bad options fail here, not in every variant
-    if workers is not None and (int(workers) != workers or workers < 1):
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    workers = int(workers or _dense.cores())
+    workers = _dense.cores() if workers is None else _validate.count(workers, "workers")
     n = len(samples)
     if chunk_size is None:
         chunk_size = min(CHUNK, max(1, -(-n // (4 * _workers_of(executor, workers)))))
-    if int(chunk_size) != chunk_size or chunk_size < 1:
-        raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    chunk_size = _validate.count(chunk_size, "chunk_size")
     data, columns = vehicle.to_dict(), list(samples.columns)
     manifest = dict(format=FORMAT, vehicle=data, columns=columns, options=options,
                     ride_speeds=list(ride_speeds), track=str(track) if ride_speeds else None,

@@ -464,3 +464,15 @@ def parameter_names(parameter):
                                + _validate.suggest(str(name), _NUMERIC)
                                + f" (parameters: {', '.join(_NUMERIC)})")
     return names
+
+
+#: Loading moved to railss.vehicle_file (issue 15): this layer holds parameters and knows no
+#: contact mechanics, so it cannot import the loader; asking here says where it went.
+_MOVED = ("load_vehicle", "preset_names")
+
+
+def __getattr__(name):
+    if name in _MOVED:
+        raise AttributeError(f"railss.vehicle.{name} has moved: use railss.vehicle_file.{name} "
+                             f"(or railss.{name})")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

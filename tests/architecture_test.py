@@ -58,9 +58,18 @@ def _resolve(module, node):
     if target.split(".")[0] != "railss":
         return []
     if node.module is None or target == "railss":  # from . import x: a module, or a name
-        return [f"{target}.{alias.name}" if _is_module(f"{target}.{alias.name}") else target
-                for alias in node.names]
+        return [f"{target}.{alias.name}" if _is_module(f"{target}.{alias.name}")
+                else _home(target, alias.name) for alias in node.names]
     return [target]
+
+
+def _home(package, name):
+    """The module a name imported from a package comes from: ``from .. import
+    critical_speed`` in railss/model/ is an import of railss.stability, whatever path the
+    lazy railss/__init__ takes to it."""
+    value = getattr(importlib.import_module(package), name, None)
+    home = getattr(value, "__module__", None)
+    return home if home and home.startswith("railss.") else package
 
 
 def _is_module(name):
@@ -69,13 +78,21 @@ def _is_module(name):
 
 
 class _Imports(ast.NodeVisitor):
-    """Every railss import of a file, with whether it sits inside a method named ``plot``."""
+    """Every railss import of a file, with whether it sits inside a method ``plot`` of a
+    class (a result's)."""
 
     def __init__(self, module):
         self.module, self.found, self.stack = module, [], []
 
+    def visit_ClassDef(self, node):
+        self.stack.append("class")
+        self.generic_visit(node)
+        self.stack.pop()
+
     def visit_FunctionDef(self, node):
-        self.stack.append(node.name)
+        # a method named plot: a function "plot" directly inside a class
+        self.stack.append("method plot" if node.name == "plot" and self.stack[-1:] == ["class"]
+                          else f"function {node.name}")
         self.generic_visit(node)
         self.stack.pop()
 
@@ -89,7 +106,7 @@ class _Imports(ast.NodeVisitor):
 
     def _add(self, node):
         for target in _resolve(self.module, node):
-            self.found.append((target, node.lineno, "plot" in self.stack))
+            self.found.append((target, node.lineno, "method plot" in self.stack))
 
 
 def _imports():
@@ -151,6 +168,19 @@ def test_no_import_cycle_inside_a_package():
     for node in graph:
         if node not in state:
             visit(node, [node])
+
+
+def test_the_import_check_sees_a_lazy_name_and_a_plot_outside_a_class():
+    """``from .. import critical_speed`` in the model is an upward import of stability; a
+    module-level function named plot is no result's method."""
+    tree = ast.parse("from .. import critical_speed\n"
+                     "def plot():\n    from .. import stability_plot\n"
+                     "class R:\n    def plot(self):\n        from .. import stability_plot\n")
+    visitor = _Imports("railss.model.bodies")
+    visitor.visit(tree)
+    assert visitor.found == [("railss.stability.critical", 1, False),
+                             ("railss.stability_plot", 3, False),
+                             ("railss.stability_plot", 6, True)]
 
 
 def test_no_private_name_of_another_module():
@@ -279,3 +309,16 @@ railss._files.write_bytes
     assert names == ["railss.stability._hidden", "railss.stability._x",
                      "railss.report_html._save", "railss.model._cache",
                      "railss.variants._pool"], names
+
+
+@pytest.mark.parametrize("expression, module, name", [
+    ("railss.profile_names", "railss.contact", "profile_names"),
+    ("railss.PARAMETER_GROUPS", "railss.vehicle", "PARAMETER_GROUPS"),
+    ("railss.seed_time_plot", "railss.response_plot", "seed_time_plot"),
+    ("railss.contact.critical_speed_amplitude", "railss.stability", "critical_speed_amplitude"),
+    ("railss.vehicle.load_vehicle", "railss.vehicle_file", "load_vehicle")])
+def test_a_name_that_left_the_api_table_says_where_it_went(expression, module, name):
+    namespace = {"railss": importlib.import_module("railss")}
+    with pytest.raises(AttributeError, match=re.escape(module)):
+        eval(expression, namespace)
+    assert hasattr(importlib.import_module(module), name)

@@ -16,7 +16,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import control
-import matplotlib.pyplot
 import numpy as np
 import pandas as pd
 import pytest
@@ -28,7 +27,7 @@ from railss.response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
 from railss.stability import (CriticalSpeed, CriticalSpeedSweep, ModeTable, PoleLocus,
                               SensitivityTable, StabilityMap)
 from railss.study import TIME_OUTPUTS, StabilityResults, StabilityStudy
-from report_helpers import DRAW, PNG, SVG, quick_save
+from report_helpers import DRAW, quick_save
 
 MARKER = report_html.MARKER
 

@@ -39,3 +39,16 @@ __all__ = ["Profile", "ContactGeometry", "EquivalentConicity", "wheel_profile", 
            "read_profile_csv", "profile_names", "parse_inclination", "inclination_text", "contact_geometry", "equivalent_conicity",
            "hertz_ellipse", "kalker_coefficients", "creep_coefficients", "contact_parameters",
            "PAIR_DEFAULTS"]
+
+#: Names this package held before it became a leaf (issue 15), and where they are now.
+_MOVED = {"critical_speed_amplitude": "railss.stability.critical_speed_amplitude (a stability "
+                                      "analysis; also railss.critical_speed_amplitude)",
+          "KALKER_TABLE": "railss.contact.creep.KALKER_TABLE",
+          "contact_pair_settings": "railss.vehicle_from_dict, which derives a vehicle file's "
+                                   "wheel/rail pair"}
+
+
+def __getattr__(name):
+    if name in _MOVED:  # a message only: contact imports nothing above it
+        raise AttributeError(f"railss.contact.{name} has moved: use {_MOVED[name]}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
