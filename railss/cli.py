@@ -249,13 +249,15 @@ def _add_conicity(commands):
                     "by integration of the wheelset's kinematic oscillation on the rolling-"
                     "radius difference, with the linear-regression method beside it. "
                     "Lengths in millimetres, as rail engineers write them.")
-    p.add_argument("--wheel", default="S1002", metavar="NAME|FILE.csv",
-                   help="wheel profile: S1002, 'cone 1:40', ... or a CSV of lateral position, "
-                        "height [mm] (default: S1002)")
-    p.add_argument("--rail", default="60E1", metavar="NAME|FILE.csv",
-                   help="rail profile: 60E1, 54E1 or a CSV [mm] (default: 60E1)")
+    wheel, rail = defaults["contact.wheel"], defaults["contact.rail"]
+    p.add_argument("--wheel", default=wheel, metavar="NAME|FILE.csv",
+                   help=f"wheel profile: S1002, 'cone 1:40', ... or a CSV of lateral position, "
+                        f"height [mm] (default: {wheel})")
+    p.add_argument("--rail", default=rail, metavar="NAME|FILE.csv",
+                   help=f"rail profile: 60E1, 54E1 or a CSV [mm] (default: {rail})")
     # the pair of railss.defaults["contact.*"], in the millimetres of the command line
-    inclination = f"1:{1 / defaults['contact.inclination']:g}"
+    tangent = defaults["contact.inclination"]
+    inclination = f"1:{1 / tangent:g}" if tangent else "0"
     gauge, flange_back, r0 = (defaults[f"contact.{name}"] * 1e3
                               for name in ("gauge", "flange_back", "r0"))
     p.add_argument("--inclination", default=inclination, metavar="1:N",

@@ -45,7 +45,9 @@ Keys are ``"topic.name"``:
 ``contact.*``
     The wheel/rail pair of :mod:`railss.contact` (:func:`railss.contact_geometry`,
     :func:`railss.contact_parameters`, ``railss conicity`` and a vehicle file's ``[contact]``
-    table, through :data:`railss.contact.PAIR_DEFAULTS`): rail ``inclination`` [-] (a tangent,
+    table, through :data:`railss.contact.PAIR_DEFAULTS`): the ``wheel`` and ``rail`` profiles
+    of :func:`railss.contact_parameters` and ``railss conicity`` ("S1002", "60E1"), rail
+    ``inclination`` [-] (a tangent,
     1:40), track ``gauge`` [m] (14 mm below the rail tops), wheelset ``flange_back`` distance
     [m], ``amplitude`` [m] of the equivalent conicity and ``c_g``, rolling radius ``r0`` [m] of
     the profile geometry (a vehicle file's pair takes the vehicle's ``wheelset.r0`` instead),
@@ -108,6 +110,8 @@ _DEFAULTS = {
     "sobol.num_resamples": 200,
 
     # The wheel/rail pair (docs/contact.md sections 2 and 5).
+    "contact.wheel": "S1002",
+    "contact.rail": "60E1",
     "contact.inclination": 1 / 40,
     "contact.gauge": 1.435,
     "contact.flange_back": 1.360,

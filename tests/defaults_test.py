@@ -158,6 +158,12 @@ def _contact_parameters(monkeypatch):
             dict(railss.contact.PAIR_DEFAULTS))
 
 
+def _contact_profiles(monkeypatch):
+    keys = railss.contact_parameters(Q=1e5)
+    parsed = cli.build_parser().parse_args(["conicity"])
+    return keys["gamma"], keys["chi_y"], parsed.wheel, parsed.rail
+
+
 #: key -> (observe(monkeypatch[, tmp_path_factory]), a new value)
 KEY_CHECKS = {
     "critical_speed.v_min": (lambda mp: _critical(), 70.0),
@@ -186,6 +192,8 @@ KEY_CHECKS = {
     "simulate.pole_step": (_simulate_dt(20.0), 0.25),
     "sobol.conf_level": (_sobol, 0.5),
     "sobol.num_resamples": (_sobol, 20),
+    "contact.wheel": (_contact_profiles, "cone 1:20"),
+    "contact.rail": (_contact_profiles, "54E1"),
     "contact.gauge": (_geometry, 1.430),
     "contact.inclination": (_geometry, 1 / 30),
     "contact.flange_back": (_geometry, 1.355),

@@ -22,7 +22,7 @@ __all__ = ["contact_parameters", "gravitational_stiffness", "PAIR_DEFAULTS", "PA
 PARAMETER_Y = np.round(np.arange(-0.012, 0.012 + 1e-9, 1e-4), 10)
 
 
-def contact_parameters(wheel="S1002", rail="60E1", Q=None,
+def contact_parameters(wheel=None, rail=None, Q=None,
                        amplitude=None, gauge=None, inclination=None, flange_back=None,
                        r0=None, E=None, nu=None, y_contact=0.0,
                        geometry=None, details=False):
@@ -37,8 +37,9 @@ def contact_parameters(wheel="S1002", rail="60E1", Q=None,
 
     Parameters
     ----------
-    wheel, rail : Profile or str
-        Profiles (:func:`wheel_profile`, :func:`rail_profile`).
+    wheel, rail : Profile or str, optional
+        Profiles (:func:`wheel_profile`, :func:`rail_profile`); default
+        ``railss.defaults["contact.wheel"]``, ``["contact.rail"]``: S1002 on 60E1.
     Q : float
         Wheel load [N].
     amplitude : float, optional
@@ -74,7 +75,8 @@ def contact_parameters(wheel="S1002", rail="60E1", Q=None,
                          + (" (millimetres? give metres)" if amplitude > 0.05 else ""))
     E, nu = elastic_constants(setting("E", E), setting("nu", nu))
     if geometry is None:
-        geometry = contact_geometry(wheel, rail, gauge=gauge, inclination=inclination,
+        geometry = contact_geometry(setting("wheel", wheel), setting("rail", rail), gauge=gauge,
+                                    inclination=inclination,
                                     flange_back=flange_back, r0=r0, y=PARAMETER_Y)
     elif not isinstance(geometry, ContactGeometry):
         raise TypeError(f"geometry must be a ContactGeometry (railss.contact_geometry), got "
