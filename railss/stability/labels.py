@@ -19,13 +19,14 @@ from ..vehicle_file import load_vehicle
 from .spectrum import damping_ratio, eigenpairs
 from .._results import ResultTable
 
-__all__ = ["ModeTable", "modes", "mode_label", "internal_label", "eigenpair_label"]
+__all__ = ["ModeTable", "modes", "mode_label", "internal_label", "eigenpair_label",
+           "eigenpair_labels"]
 
 #: Thresholds of the mode-labelling rule (docs/stability.md, "The labelling rule").
 SWAY_SHARE = 0.2          # carbody lateral and roll each >= this share of the carbody energy
 PHASE_SHARE = 0.25        # each bogie >= this share of the bogies' energy: in/out of phase
-HUNTING_WHEELSETS = 0.1   # a bogie lateral mode with wheelsets >= this share hunts
-HUNTING_MOTION = 0.05     # a wheelset mode with lateral and yaw each >= this share hunts
+HUNTING_WHEELSETS = 0.1   # a hunting mode's wheelsets carry >= this share of its energy
+HUNTING_MOTION = 0.01     # ... lateral and yaw each >= this share of the wheelsets' energy
 HUNTING_DAMPING = 0.5     # hunting is oscillatory: damping ratio below this
 STRETCH_FLOOR = 1e-6      # a yaw damper's own mode stretches its springs more than rounding
 
@@ -59,49 +60,54 @@ def _energy_shares(model, vectors):
 def mode_label(coordinates, shares, q, pole):
     """The mode label of one eigenvector: the rule of docs/stability.md, "The labelling rule".
 
-    ``shares``: energy share per coordinate; ``q``: the eigenvector's displacement part.
+    ``shares``: energy share per coordinate; ``q``: the eigenvector's displacement part. The
+    label names the body group and the motion of the dominant coordinate (the one of largest
+    share, the ``dominant`` column of :func:`modes`), so the two always agree.
     """
     table = _coordinate_index(coordinates)
+    values = np.asarray(shares).tolist()
+    parts = {key: sum(values[j] for j in i) for key, i in table.items()}
 
     def total(group=None, body=None, motion=None):
-        return sum(shares[i].sum() for (g, b, m), i in table.items()
+        return sum(part for (g, b, m), part in parts.items()
                    if group in (None, g) and body in (None, b) and motion in (None, m))
 
-    groups = {g: total(group=g) for g in _BODY_GROUPS.values()}
-    group = max(groups, key=groups.get)
-    energy = groups[group]
-    motions = {m: total(group=group, motion=m) for m in _MOTIONS.values()}
-    motion = max(motions, key=motions.get)
-    oscillatory = pole.imag != 0 and damping_ratio(pole) < HUNTING_DAMPING
+    top = int(np.argmax(shares))
+    (group, body, motion), = [key for key, i in table.items() if top in i]
+    energy = total(group=group)
     suffix = "" if pole.imag != 0 else " (aperiodic)"
+    # Hunting is the kinematic oscillation of the wheelsets rolling on their conicity: an
+    # oscillatory pole whose wheelsets carry energy in both lateral and yaw motion, dominated
+    # by a lateral coordinate (or a wheelset's yaw; a bogie's yaw is its own mode).
+    wheelsets = total(group="wheelsets")
+    hunting = (pole.imag != 0 and damping_ratio(pole) < HUNTING_DAMPING
+               and (motion == "lateral" or (group, motion) == ("wheelsets", "yaw"))
+               and wheelsets >= HUNTING_WHEELSETS
+               and min(total(group="wheelsets", motion="lateral"),
+                       total(group="wheelsets", motion="yaw")) >= HUNTING_MOTION * wheelsets)
 
     if group == "carbody":
-        if (motion != "yaw" and motions["lateral"] >= SWAY_SHARE * energy
-                and motions["roll"] >= SWAY_SHARE * energy):
+        roll = total(group=group, motion="roll")
+        if (motion != "yaw" and total(group=group, motion="lateral") >= SWAY_SHARE * energy
+                and roll >= SWAY_SHARE * energy):
             # Lateral motion at height z above the centre of mass is y - z phi: the roll centre
             # is at z = y / phi, below the centre of mass (lower sway) when y and phi oppose.
             (y,), (phi,) = table[group, "c", "lateral"], table[group, "c", "roll"]
             side = "lower" if (q[y] * np.conj(q[phi])).real < 0 else "upper"
             return f"carbody {side} sway{suffix}"
         return f"carbody {motion}{suffix}"
-    if group == "bogies":
-        hunting = (motion == "lateral" and oscillatory
-                   and groups["wheelsets"] >= HUNTING_WHEELSETS)
-        kind = "hunting" if hunting else motion
-        bogies = sorted({b for (g, b, _) in table if g == "bogies"})
-        if len(bogies) < 2:
-            return f"bogie {kind}{suffix}"
-        parts = [total(body=b) for b in bogies]
-        if min(parts) >= PHASE_SHARE * energy:
-            (i1,), (i2,) = table["bogies", "b1", motion], table["bogies", "b2", motion]
-            phase = "in phase" if (q[i1] * np.conj(q[i2])).real > 0 else "out of phase"
-            return f"bogie {kind}, {phase}{suffix}"
-        where = "leading" if parts[0] > parts[1] else "trailing"
-        return f"{where} bogie {kind}{suffix}"
-    if (oscillatory and motions["lateral"] >= HUNTING_MOTION * energy
-            and motions["yaw"] >= HUNTING_MOTION * energy):
-        return "wheelset hunting"
-    return f"wheelset {motion}{suffix}"
+    kind = "hunting" if hunting else motion
+    if group == "wheelsets":
+        return f"wheelset {kind}{suffix}"
+    bogies = sorted({b for (g, b, _) in table if g == "bogies"})
+    if len(bogies) < 2:
+        return f"bogie {kind}{suffix}"
+    if min(total(body=b) for b in bogies) >= PHASE_SHARE * energy:
+        (i1,), (i2,) = table["bogies", "b1", motion], table["bogies", "b2", motion]
+        phase = "in phase" if (q[i1] * np.conj(q[i2])).real > 0 else "out of phase"
+        return f"bogie {kind}, {phase}{suffix}"
+    where = "leading" if body == bogies[0] else "trailing"
+    return f"{where} bogie {kind}{suffix}"
 
 
 def internal_label(model, pole, vector):
@@ -142,6 +148,21 @@ def eigenpair_label(model, values, vectors, k):
     return mode_label(model.coordinates, share, vectors[:len(model.coordinates), k], values[k])
 
 
+def eigenpair_labels(model, values, vectors):
+    """The label of every eigenpair of a stack: ``values`` ``(..., n)``, ``vectors`` ``(...,
+    n, n)`` from ``np.linalg.eig``; an object array of the shape of ``values``, each entry
+    :func:`eigenpair_label`'s."""
+    n = len(model.coordinates)
+    shares = _energy_shares(model, vectors)
+    labels = np.empty(values.shape, dtype=object)
+    for index in np.ndindex(values.shape[:-1]):
+        labels[index] = [internal_label(model, values[index][k], vectors[index][:, k])
+                         or mode_label(model.coordinates, shares[index][:, k],
+                                       vectors[index][:n, k], values[index][k])
+                         for k in range(values.shape[-1])]
+    return labels
+
+
 def _mode_rows(model, values, vectors):
     """Label and energy-share summary of each eigenpair (one speed)."""
     shares = _energy_shares(model, vectors)
@@ -152,8 +173,7 @@ def _mode_rows(model, values, vectors):
         groups = {g: sum(share[i].sum() for (gg, _, _), i in table.items() if gg == g)
                   for g in _BODY_GROUPS.values()}
         top = int(np.argmax(share))
-        label = (internal_label(model, pole, vectors[:, k])
-                 or mode_label(model.coordinates, share, vectors[:len(model.coordinates), k], pole))
+        label = eigenpair_label(model, values, vectors, k)
         rows.append({"pole": pole, "label": label,
                      **{f"share_{g}": float(s) for g, s in groups.items()},
                      "dominant": model.coordinates[top], "dominant_share": float(share[top])})

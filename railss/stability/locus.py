@@ -16,7 +16,7 @@ from ..config import defaults
 from ..model import linear_model
 from ..vehicle_file import load_vehicle
 from .critical import CriticalSpeed, critical_speed
-from .labels import eigenpair_label
+from .labels import eigenpair_labels
 from .spectrum import damping_ratio, max_growth, model_floor
 
 __all__ = ["PoleLocus", "pole_locus", "track"]
@@ -56,10 +56,15 @@ class PoleLocus:
         ``poles[k, b]`` is branch ``b`` at ``speeds[k]`` [rad/s], shape
         ``(n_speeds, n_branches)``; conjugate branches are separate branches.
     labels : tuple of str
-        The mode label of each branch (docs/stability.md): its label at the first speed where
-        it is unstable, else where it is least damped.
+        The label of each branch, for legends and colours: its pole's label (:attr:`mode_labels`)
+        at the first speed where it is unstable, else where it is least damped
+        (docs/stability.md, "Labels on a locus").
     critical : CriticalSpeed
         :func:`critical_speed` over the locus's speed range.
+    mode_labels : ndarray of str
+        ``mode_labels[k, b]``, the label of pole ``poles[k, b]`` by the rule of :func:`modes`
+        at ``speeds[k]`` (its own eigenvector), shape of :attr:`poles`; None gives every pole
+        its branch's label.
     """
 
     vehicle: str
@@ -67,6 +72,13 @@ class PoleLocus:
     poles: np.ndarray
     labels: tuple
     critical: CriticalSpeed
+    mode_labels: np.ndarray = None
+
+    def __post_init__(self):
+        if self.mode_labels is None:
+            labels = np.empty(self.poles.shape, dtype=object)
+            labels[:] = np.array(self.labels, dtype=object)
+            object.__setattr__(self, "mode_labels", labels)
 
     @property
     def damping_ratio(self):
@@ -98,14 +110,16 @@ class PoleLocus:
 
     def to_pandas(self):
         """The locus as a long DataFrame that stands alone: one row per (speed, branch) with
-        ``speed`` [m/s], ``branch``, ``label``, ``pole`` [rad/s], ``frequency_hz`` [Hz] and
+        ``speed`` [m/s], ``branch``, ``label`` (the pole's, :attr:`mode_labels`),
+        ``branch_label`` (:attr:`labels`), ``pole`` [rad/s], ``frequency_hz`` [Hz] and
         ``damping_ratio`` [-], then ``vehicle`` as a constant column (the critical speed is
         :attr:`critical`'s ``to_pandas()``)."""
         n_speeds, n_branches = self.poles.shape
         return pd.DataFrame({
             "speed": np.repeat(self.speeds, n_branches),
             "branch": np.tile(np.arange(n_branches), n_speeds),
-            "label": np.tile(np.array(self.labels, dtype=object), n_speeds),
+            "label": np.asarray(self.mode_labels, dtype=object).ravel(),
+            "branch_label": np.tile(np.array(self.labels, dtype=object), n_speeds),
             "pole": self.poles.ravel(),
             "frequency_hz": self.frequency_hz.ravel(),
             "damping_ratio": self.damping_ratio.ravel(), "vehicle": self.vehicle})
@@ -164,10 +178,12 @@ def pole_locus(vehicle, speeds, tol=None):
         values, vectors = np.linalg.eig(model.state_matrix(speeds))
     branches, vectors = track(values, vectors)
 
-    # Where each branch is labelled: first unstable speed, else least damped speed.
+    # Every pole labelled at its own speed by the one rule of modes(); a branch's label for
+    # legends is its pole's at the first unstable speed, else at the least damped one.
+    mode_labels = eigenpair_labels(model, branches, vectors)
     unstable = max_growth(branches[..., None], model_floor(model, speeds)[:, None]) > 0
     at = np.where(unstable.any(axis=0), unstable.argmax(axis=0),
                   damping_ratio(branches).argmin(axis=0))
-    labels = tuple(eigenpair_label(model, branches[k], vectors[k], b) for b, k in enumerate(at))
+    labels = tuple(mode_labels[k, b] for b, k in enumerate(at))
     critical = critical_speed(vehicle, v_min=float(speeds[0]), v_max=float(speeds[-1]), tol=tol)
-    return PoleLocus(vehicle.name, speeds, branches, labels, critical)
+    return PoleLocus(vehicle.name, speeds, branches, labels, critical, mode_labels)
