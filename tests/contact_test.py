@@ -146,6 +146,34 @@ def test_en15302_reference_conicities_within_their_tolerance(case):
         assert any("NaN" in str(w.message) for w in caught)
 
 
+def test_a_flat_band_of_delta_r_gives_the_standards_conicity_zero_inside_it():
+    # EN 15302's E4 ("wheel I, rail A"): delta_r = 0 over +-1.7 mm; the reference is 0.000 up
+    # to 1.7 mm: no restoring force, the wheelset runs straight (infinite wavelength)
+    table, reference = EN15302["E4"]
+    inside = reference[reference[:, 0] <= 1.7 + 1e-9]
+    assert inside.shape[0] == 8 and np.all(inside[:, 1] == 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = railss.equivalent_conicity((table[:, 0], table[:, 1]), inside[:, 0] * 1e-3)
+    assert np.all(result["conicity"] == 0) and np.all(result["conicity_regression"] == 0)
+    # a built table: a band of half-width b centred at y0, a cone 2 lambda (y - edge) beyond;
+    # outside the band the oscillation is two half sines and two straight runs:
+    # gamma_e = lambda (pi / (pi + 2 b / (a - b)))^2
+    lam, b, y0 = 0.15, 2e-3, 0.5e-3
+    y = np.round(np.arange(-12e-3, 12e-3 + 1e-9, 1e-4), 10)
+    dr = 2 * lam * np.sign(y - y0) * np.maximum(np.abs(y - y0) - b, 0)
+    amplitudes = np.array([0.5e-3, 1.5e-3, 2e-3, 3e-3, 4e-3, 6e-3])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        built = railss.equivalent_conicity((y, dr), amplitudes)
+    got = built["conicity"].to_numpy()
+    assert np.all(got[:3] == 0) and np.all(built["conicity_regression"].to_numpy()[:3] == 0)
+    np.testing.assert_allclose(built["centre"], y0, atol=1e-9)
+    a = amplitudes[3:]
+    np.testing.assert_allclose(got[3:], lam * (math.pi / (math.pi + 2 * b / (a - b))) ** 2,
+                               rtol=2e-3)
+
+
 # -- the S1002 / 60E1 pair: symmetry and asymmetry -------------------------------------------
 def test_symmetric_profiles_give_an_odd_delta_r(s1002):
     flipped = s1002.table.iloc[::-1].reset_index(drop=True)

@@ -128,6 +128,32 @@ def _potential(y, dr):
     return S
 
 
+def _flat_band(y, dr, amplitudes, low, high, tol=1e-12):
+    """Where ``delta_r`` is zero (to ``tol`` [m]) over a band at least ``2 amplitude`` wide
+    inside ``[low, high]``: (mask per amplitude, the band's middle [m], NaN elsewhere). Of
+    several such bands, the one whose middle is nearest y = 0."""
+    zero = np.abs(dr) <= tol
+    zero &= (y >= low - tol) & (y <= high + tol)
+    bands, k = [], 0
+    while k < y.size:
+        if zero[k]:
+            j = k
+            while j + 1 < y.size and zero[j + 1]:
+                j += 1
+            if j > k:  # two zero points or more: delta_r = 0 on the segments between them
+                bands.append((y[k], y[j]))
+            k = j + 1
+        else:
+            k += 1
+    flat = np.zeros(amplitudes.size, bool)
+    middle = np.full(amplitudes.size, np.nan)
+    for lo, hi in sorted(bands, key=lambda band: abs(band[0] + band[1]), reverse=True):
+        fits = hi - lo >= 2 * amplitudes - tol
+        flat |= fits
+        middle = np.where(fits, (lo + hi) / 2, middle)  # the band nearest 0 comes last
+    return flat, middle
+
+
 @functools.lru_cache(maxsize=8)
 def _gauss_legendre(n):
     return special.roots_legendre(n)  # (no LAPACK call, unlike numpy's leggauss)
@@ -164,7 +190,9 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
         oscillation's centre ``y_c``) [m] and, for a contact geometry, ``wavelength``
         (Klingel, with its ``e0`` and ``r0``) [m]. NaN, with a warning, where the oscillation
         reaches beyond the table or onto the flange, or ``delta_r`` does not restore the
-        wheelset.
+        wheelset. Where ``delta_r`` is zero over a band at least ``2 amplitude`` wide, the
+        standard's value: conicity 0 (both methods), an infinite wavelength, the centre in the
+        band's middle (docs/contact.md section 3).
     """
     y, dr, (flange_lo, flange_hi), e0, r0 = _geometry_arrays(geometry)
     amplitudes = np.atleast_1d(number_array(amplitudes, "amplitudes", "m"))
@@ -206,8 +234,16 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
     # L / sqrt(e r0) = 2 * half * sqrt(2): psi^2 = (S_top - S) / (e r0) from y'' = -dr/(2 e r0)
     wavelength_unit = 2 * half
     conicity = np.where(valid, (2 * math.pi / wavelength_unit) ** 2, np.nan)
+    # a flat band (delta_r = 0) as wide as the oscillation: no restoring force, the wheelset
+    # runs straight wherever it is in the band: infinite wavelength, conicity 0 (EN 15302)
+    flat, band_centre = _flat_band(y, dr, amplitudes, low, high)
+    c = np.where(flat, band_centre, c)
+    conicity = np.where(flat, 0.0, conicity)
+    wavelength_unit = np.where(flat, math.inf, wavelength_unit)
+    valid = valid | flat
     regression = np.full(amplitudes.size, np.nan)
-    for k in np.flatnonzero(valid):
+    regression[flat] = 0.0
+    for k in np.flatnonzero(valid & ~flat):
         xs = np.linspace(c[k] - amplitudes[k], c[k] + amplitudes[k], 201)
         regression[k] = np.polyfit(xs, np.interp(xs, y, dr), 1)[0] / 2
     if not np.all(valid):
