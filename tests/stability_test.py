@@ -435,6 +435,29 @@ def test_stability_map_matches_single_solves(seed):
     pd.testing.assert_frame_equal(smap.to_frame(), frame)
 
 
+
+def test_stability_map_over_values_that_change_the_number_of_states(seed):
+    # finite k_yd: the Maxwell yaw dampers add their strokes to the states; inf: rigid
+    # mountings, no strokes. One batch per number of states, each value as if alone.
+    vehicle = yaw_damped(seed)
+    speeds, values = np.linspace(20, 140, 9), [1e6, 1e7, math.inf]
+    sizes = {railss.linear_model(vehicle.replace(k_yd=k)).state_matrices[0].shape[0]
+             for k in values}
+    assert len(sizes) == 2
+    smap = railss.stability_map(vehicle, speeds, "k_yd", values)
+    assert smap.growth.shape == (3, 9)
+    for i, value in enumerate(values):
+        single = vehicle.replace(k_yd=value)
+        rate = railss.growth_rate(single, speeds)
+        np.testing.assert_array_equal(smap.unstable[i], rate > 0)
+        alone = railss.stability_map(vehicle, speeds, "k_yd", [value])
+        np.testing.assert_array_equal(smap.growth[i], alone.growth[0])
+        direct = railss.poles(single, speeds)
+        np.testing.assert_allclose(smap.max_real[i], direct.real.max(axis=1), atol=1e-9)
+        np.testing.assert_allclose(smap.min_damping[i],
+                                   (-direct.real / np.abs(direct)).min(axis=1), atol=1e-12)
+    assert smap.unstable.any() and not smap.unstable.all()
+
 # -- solving for a parameter ------------------------------------------------------------------
 def test_solve_parameter_rederives_the_seed_calibration(seed):
     value = railss.solve_parameter(seed, ("k_px", "k_py"), 61.0, (3e5, 3e6))

@@ -210,7 +210,9 @@ def stability_map(vehicle, speeds, parameter, values):
 
     One linear model per value; then every ``A = A_0 + A_1 / v`` of the grid is built by
     broadcasting and eigen-solved in batched calls of at most :data:`BATCH` matrices (one call
-    for grids up to that size; the limit bounds the memory). docs/model.md "Wheel-rail forces" and
+    for grids up to that size; the limit bounds the memory). Values that change the number of
+    states (a yaw damper's ``k_yd``: finite adds the dampers' strokes, ``inf`` removes them) are
+    solved in one batch per number of states. docs/model.md "Wheel-rail forces" and
     "Track input and stability".
 
     Parameters
@@ -245,18 +247,23 @@ def stability_map(vehicle, speeds, parameter, values):
                          f"shapes {speeds.shape} and {values.shape}")
     _validate.speeds(speeds)
     matrices = [linear_model(_with(vehicle, names, value)).state_matrices for value in values]
-    a0 = np.stack([m[0] for m in matrices])
-    a1 = np.stack([m[1] for m in matrices])
     inv_speed = 1.0 / speeds
     shape = (len(values), len(speeds))
     max_real, min_damping, growth = np.empty(shape), np.empty(shape), np.empty(shape)
     step = max(1, BATCH // len(speeds))
-    for i in range(0, len(values), step):
-        block = slice(i, i + step)
-        poles_ = _dense.eigvals(a0[block, None] + a1[block, None] * inv_speed[:, None, None])
-        max_real[block] = poles_.real.max(axis=-1)
-        min_damping[block] = damping_ratio(poles_).min(axis=-1)
-        growth[block] = max_growth(poles_, origin_floor(a0[block], a1[block], speeds))
+    # values may change the number of states (a yaw damper's k_yd: finite adds the dampers'
+    # strokes, inf removes them): one stack, and its batches, per number of states
+    sizes = np.array([m[0].shape[0] for m in matrices])
+    for size in dict.fromkeys(sizes):
+        rows = np.flatnonzero(sizes == size)
+        a0 = np.stack([matrices[k][0] for k in rows])
+        a1 = np.stack([matrices[k][1] for k in rows])
+        for i in range(0, len(rows), step):
+            block, at = slice(i, i + step), rows[i:i + step]
+            poles_ = _dense.eigvals(a0[block, None] + a1[block, None] * inv_speed[:, None, None])
+            max_real[at] = poles_.real.max(axis=-1)
+            min_damping[at] = damping_ratio(poles_).min(axis=-1)
+            growth[at] = max_growth(poles_, origin_floor(a0[block], a1[block], speeds))
     name, unit, description = _describe(names)
     return StabilityMap(vehicle.name, name, unit, description, values, speeds, max_real,
                         min_damping, growth)
