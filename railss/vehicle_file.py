@@ -113,13 +113,18 @@ def _pair_settings(contact):
             **{key: contact.get(key, default) for key, default in PAIR_DEFAULTS.items()}}
 
 
+#: What joins a derived key's note to the note the file had for it.
+_FILE_NOTE = "; the file's note (for a value now derived) was: "
+
+
 def _derive_contact(data, source):
     """Derive a vehicle file's contact keys from the wheel/rail pair its [contact] names.
 
     Called by :func:`vehicle_from_dict` when ``[contact]`` holds ``wheel`` and ``rail``
     (docs/contact.md section 5). The profile keys are taken out; the derived keys
     (``gamma`` into ``[wheelset]``, ``c_g``, ``chi_*`` and ``c_gpsi`` where the vehicle knows
-    it into ``[contact]``) are put in, each with a note saying it was derived and from what.
+    it into ``[contact]``) are put in, each with a note saying it was derived and from what
+    (a note the file has for such a key follows it, as "the file's note ... was: ...").
 
     Parameters
     ----------
@@ -171,7 +176,17 @@ def _derive_contact(data, source):
     notes = dict(data.get("notes", {}))
     for key in derive:
         (wheelset if key == "gamma" else contact)[key] = keys[key]
-        notes.setdefault(key, f"{what[key]}; {origin}, E {settings['E']:g} Pa, "
-                              f"nu {settings['nu']:g}")
+        # the derivation is the note; a note the file kept for the key (of a value given
+        # before the pair was named, e.g. "Measured on ...") follows, marked as the file's;
+        # an earlier derivation's note (a written file's) is replaced
+        note = f"{what[key]}; {origin}, E {settings['E']:g} Pa, nu {settings['nu']:g}"
+        old = notes.get(key)
+        if old is not None and not isinstance(old, str):
+            continue  # Vehicle refuses it, naming the key
+        if old and "derived (railss.contact)" in old:  # a written file's: keep its tail
+            old = old.partition(_FILE_NOTE)[2]
+        if old and old.strip():
+            note += _FILE_NOTE + old.strip()
+        notes[key] = note
     data["wheelset"], data["contact"], data["notes"] = wheelset, contact, notes
     return data

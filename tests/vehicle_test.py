@@ -347,3 +347,41 @@ def test_keyword_and_positional_construction(seed):
     assert Vehicle(name="seed", layout="vehicle", notes=dict(seed.notes), **values) == seed
     required = [v for k, v in values.items() if k not in OPTIONAL_PARAMETERS]
     assert Vehicle("seed", "vehicle", *required, dict(seed.notes)) == seed
+
+
+# -- a derived key's note says what it was derived from ---------------------------------------
+def _readme_vehicle():
+    """The complete vehicle example of README.md's "Vehicle files" section, as a dict."""
+    from pathlib import Path
+    text = (Path(__file__).parent.parent / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Vehicle files", 1)[1]
+    return tomllib.loads(section.split("```toml", 1)[1].split("```", 1)[0])
+
+
+def test_a_derived_keys_note_is_its_derivation_not_the_files_old_note():
+    data = _readme_vehicle()
+    old = data["notes"]["gamma"]
+    assert old == "Measured on 2026-11-30."
+    # the README's example with a wheel/rail pair named: gamma, c_g and chi_* now derived
+    for key in ("chi_x", "chi_y", "chi_s", "chi_z", "c_g"):
+        del data["contact"][key]
+    del data["wheelset"]["gamma"]
+    data["contact"].update(wheel="S1002", rail="60E1")
+    vehicle = railss.vehicle_from_dict(data, "readme.toml")
+    note = vehicle.notes["gamma"]
+    assert note.startswith("EN 15302 equivalent conicity at 3 mm; derived (railss.contact) "
+                           "from S1002 on 60E1"), note
+    # the file's note, kept after the derivation and marked as what it is
+    assert note.endswith("; the file's note (for a value now derived) was: " + old)
+    assert note.count(old) == 1
+    assert vehicle.notes["c_g"].startswith("lateral gravitational stiffness")
+    assert vehicle.notes["general"] == data["notes"]["general"]
+    # written and read back: the same note, not the derivation twice
+    again = railss.vehicle_from_dict(vehicle.to_dict(), "again.toml")
+    assert dict(again.notes) == dict(vehicle.notes)
+    # a written file of another pair: the new derivation, the file's note kept once
+    changed = vehicle.to_dict()
+    changed["contact"]["amplitude"] = 0.004
+    other = railss.vehicle_from_dict(changed, "other.toml").notes["gamma"]
+    assert other.startswith("EN 15302 equivalent conicity at 4 mm") and "3 mm" not in other
+    assert other.endswith(old) and other.count("derived (railss.contact)") == 1
