@@ -16,7 +16,9 @@ import dataclasses
 import json
 import math
 import multiprocessing
+import shutil
 import signal
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -47,6 +49,40 @@ ATTEMPTS = 3
 FORMAT = 1
 
 _TEXT = ("mode", "status", "error")
+
+#: The exit code of a spawned worker that found itself re-running the main script's study.
+RERUN_EXIT = 87
+#: What a study says when its spawned workers re-ran the script that started it.
+RERUN_MESSAGE = ("the worker processes re-ran this script (they are spawned and import it): "
+                 "put the study under if __name__ == '__main__': and run it again")
+
+
+class _ScriptRerun(RuntimeError):
+    """The workers of a study re-ran the main script: it lacks the ``__main__`` guard."""
+
+
+def _rerun_by_a_worker():
+    """True in a spawned process that is importing the main script (spawn runs its top level
+    as ``__mp_main__`` in every new process): a study there is the script's own, started
+    again because it is not under ``if __name__ == "__main__":``. (multiprocessing alone
+    names a module ``__mp_main__``; its parent_process() is not yet set while it imports.)"""
+    if "__mp_main__" not in sys.modules:
+        return False
+    frame = sys._getframe(1)
+    while frame is not None:
+        if frame.f_code.co_name == "<module>" and frame.f_globals.get("__name__") == "__mp_main__":
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _rerun_exit(processes):
+    """Whether a worker of ``processes`` stopped with :data:`RERUN_EXIT`."""
+    for process in processes:
+        process.join(0.5)
+        if process.exitcode == RERUN_EXIT:
+            return True
+    return False
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -180,6 +216,7 @@ class _Store:
     def __init__(self, path, manifest, samples, resume):
         self.path = Path(path)
         self.chunks = self.path / "chunks"
+        self.fresh = self.made = False
         manifest_path = self.path / "study.json"
         if manifest_path.is_file():
             stored = json.loads(manifest_path.read_text())
@@ -196,6 +233,8 @@ class _Store:
         if self.path.exists() and any(self.path.iterdir()):
             raise FileExistsError(f"{self.path} is not empty and holds no parameter study: "
                                   f"nothing is written over it; choose another directory")
+        self.made = not self.path.exists()
+        self.fresh = True
         self.chunks.mkdir(parents=True, exist_ok=True)
         self.chunk_size = manifest["chunk_size"]
         _files.write_with(self.path / "samples.parquet", samples.to_parquet)
@@ -232,6 +271,17 @@ class _Store:
     def save(self, index, frame):
         _files.write_with(self._file(index), frame.to_parquet)
 
+    def discard(self):
+        """Remove a study directory this call began (an empty one given stays, emptied)."""
+        if not self.fresh:
+            return
+        if self.made:
+            shutil.rmtree(self.path, ignore_errors=True)
+            return
+        shutil.rmtree(self.chunks, ignore_errors=True)
+        for name in ("samples.parquet", "study.json"):
+            (self.path / name).unlink(missing_ok=True)
+
 
 # -- execution --------------------------------------------------------------------------------
 def _execute(tasks, executor, workers, done, progress):
@@ -249,11 +299,13 @@ def _execute(tasks, executor, workers, done, progress):
     else:
         pool = executor
     pending, attempts, rebuilds = {}, dict.fromkeys(tasks, 0), 0
+    processes = {}  # of a process pool: a worker's exit code says why it broke
 
     def submit(index):
         function, args, _ = tasks[index]
         attempts[index] += 1
         pending[pool.submit(function, *args)] = index
+        processes.update(getattr(pool, "_processes", None) or {})  # no public API
 
     try:
         for index in tasks:
@@ -277,12 +329,15 @@ def _execute(tasks, executor, workers, done, progress):
                 done(index, result)
                 progress(tasks[index][2])
             if lost:
+                if _rerun_exit(processes.values()):
+                    raise _ScriptRerun(RERUN_MESSAGE)
                 if not own or rebuilds >= ATTEMPTS:
                     raise RuntimeError("the executor broke (a worker died); the finished chunks "
                                        "are kept: resume the study")
                 rebuilds += 1
                 _stop(pool)
                 pool = local_pool(workers)
+                processes.clear()
                 again = sorted(lost + list(pending.values()))
                 pending.clear()
                 for index in again:
@@ -407,6 +462,8 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     >>> study["critical_speed"].round(1).tolist()
     [61.0, 37.7]
     """
+    if _rerun_by_a_worker():  # quietly: the study that started this worker says what to do
+        raise SystemExit(RERUN_EXIT)
     if resume and out is None:
         raise ValueError("resume needs the study directory: give out=")
     vehicle = load_vehicle(vehicle)
@@ -463,7 +520,12 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     with progress_bar(total=n, initial=resumed, unit="variant", desc="parameter study",
                       progress=progress) as bar:
         if tasks:
-            _execute(tasks, executor, workers, done, bar.update)
+            try:
+                _execute(tasks, executor, workers, done, bar.update)
+            except _ScriptRerun as error:
+                if store is not None:
+                    store.discard()  # nothing was computed: nothing is left behind
+                raise RuntimeError(str(error)) from None
     frame = pd.concat([results[i] for i in sorted(results)])
     frame.index = samples.index
     return ParameterStudy(pd.concat([samples, frame], axis=1), vehicle=vehicle.name,

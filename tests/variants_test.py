@@ -246,3 +246,37 @@ def test_a_local_worker_killed_mid_study_loses_nothing(tmp_path, long_design, lo
     assert len(pools) == 2  # the broken pool was rebuilt once
     pd.testing.assert_frame_equal(table.table, long_reference.table, check_exact=True)
     assert json.loads((out / "study.json").read_text())["n_variants"] == N_LONG
+
+
+_UNGUARDED = """\
+import railss
+
+spread = {"gamma": ("uniform", 0.1, 0.3)}
+table = railss.parameter_study("seed", railss.sample_design(spread, 8, "sobol"),
+                               out="tolerances", workers=2, chunk_size=1)
+print("finished", len(table))
+"""
+
+
+@pytest.mark.slow
+def test_a_study_script_without_the_main_guard_says_so_and_leaves_nothing(tmp_path):
+    # the README's snippet pasted into a script as is: the spawned workers import the script
+    # and would start the study again; they stop quietly, the study says what to do in one
+    # line, and the study folder it began is removed
+    (tmp_path / "study.py").write_text(_UNGUARDED)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    run = subprocess.run([sys.executable, "study.py"], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 1 and "finished" not in run.stdout
+    assert "FileExistsError" not in run.stderr and "executor broke" not in run.stderr
+    assert run.stderr.count("Traceback") == 1, run.stderr  # the study's, none of the workers'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study.py"]
+    last = run.stderr.strip().splitlines()[-1]
+    assert "put the study under if __name__ == '__main__':" in last
+    assert last == f"RuntimeError: {variants.RERUN_MESSAGE}", run.stderr
+    # every README snippet that starts processes keeps its study under the guard
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for snippet in readme.split("```python")[1:]:
+        code = snippet.split("```", 1)[0]
+        if "parameter_study(" in code or "sobol_indices(" in code:
+            assert 'if __name__ == "__main__":' in code, code
