@@ -7,11 +7,15 @@ short HTML summary rendered from a jinja2 template (``templates/study.html``).
 """
 
 import dataclasses
+import json
+import math
 import tomllib
+import warnings
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from . import _files, _validate
 from .config import defaults
@@ -232,7 +236,8 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
     if not isinstance(spec, StudySpec):
         spec = load_study_spec(spec)
     out = Path(out)
-    design = spec.design_table()
+    _check_directory(out, resume, command)  # before the design and its notes
+    design = _design(spec)
     study = parameter_study(spec.vehicle, design, executor, workers=workers,
                             chunk_size=spec.chunk_size, out=out, resume=resume,
                             ride_speeds=spec.ride_speeds, track=spec.track, progress=progress,
@@ -277,7 +282,8 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
     page = template.render(
         vehicle=spec.vehicle.name, source=spec.source, command=command, design=spec.design,
         n_variants=len(table), parameters=[(p, _distribution_text(spec, p)) for p in parameters],
-        statuses=table["status"].value_counts().to_dict(), nominal=str(nominal),
+        statuses=table["status"].value_counts().to_dict(),
+        nominal=[line.strip() for line in str(nominal).splitlines() if line.strip()],
         numbers=_summary_numbers(table), indices=None if indices is None else [
             (row.parameter, f"{row.S1:.3f} ± {row.S1_conf:.3f}",
              f"{row.ST:.3f} ± {row.ST_conf:.3f}") for row in indices.table.itertuples()],
@@ -288,6 +294,45 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
                if (out / f).is_file()])
     return _files.write_with(out / "summary.html",
                         lambda p: Path(p).write_text(page, encoding="utf-8"))
+
+
+def _check_directory(out, resume, command):
+    """Refuse a directory that holds a study already (without ``resume``) or something else,
+    naming the option of the caller: ``--resume`` on the command line, else ``resume=True``."""
+    manifest = out / "study.json"
+    if manifest.is_file() and not resume:
+        try:
+            total = json.loads(manifest.read_text()).get("n_variants")
+            done = sum(len(pd.read_parquet(p)) for p in (out / "chunks").glob("chunk-*.parquet"))
+        except (OSError, ValueError):
+            total = done = "?"
+        how = ("run the same command with --resume" if command is not None
+               else "give resume=True")
+        raise FileExistsError(f"{out} holds a parameter study already ({done} of {total} "
+                              f"variants done): to continue it, {how}; or choose another "
+                              f"directory")
+    if not manifest.is_file() and out.is_dir() and any(out.iterdir()):
+        raise FileExistsError(f"{out} is not empty and holds no parameter study: nothing is "
+                              f"written over it; choose another directory")
+
+
+def _design(spec):
+    """The spec's design table; scipy's (and SALib's) note on a sample count that is not a
+    power of 2 becomes railss's, naming the study file's key."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        design = spec.design_table()
+    for warning in caught:
+        text = str(warning.message)
+        if "power of 2" in text or "2^n" in text:
+            n = spec.samples
+            near = 2 ** max(0, round(math.log2(n)))
+            warnings.warn(f"{spec.source}: samples = {n} is not a power of 2: Sobol' points "
+                          f"lose their balance (use e.g. samples = {near})", stacklevel=3)
+        else:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename,
+                                   warning.lineno)
+    return design
 
 
 def _distribution_text(spec, parameter):

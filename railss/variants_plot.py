@@ -7,6 +7,7 @@ what each is for.
 """
 
 import matplotlib.pyplot as plt
+from matplotlib import ticker
 import numpy as np
 import pandas as pd
 
@@ -80,6 +81,15 @@ def critical_speed_histogram_plot(table, ax=None, bins="auto"):
     return fig
 
 
+def _readable_ticks(axis):
+    """At most 5 ticks, short labels: a power of ten beside the axis for large or small values
+    (1.2 and x10^6, not 1200000), never an offset (+1.1e6)."""
+    axis.set_major_locator(ticker.MaxNLocator(nbins=5))
+    formatter = ticker.ScalarFormatter(useOffset=False, useMathText=True)
+    formatter.set_powerlimits((-3, 4))
+    axis.set_major_formatter(formatter)
+
+
 def critical_speed_scatter_plot(table, parameters, color=None, ax=None):
     """The critical speed against each of a few parameters, one panel each.
 
@@ -117,10 +127,11 @@ def critical_speed_scatter_plot(table, parameters, color=None, ax=None):
     for k, (ax, parameter) in enumerate(zip(axes, parameters)):
         by = color or (parameters[(k + 1) % len(parameters)] if len(parameters) > 1 else None)
         points = ax.scatter(rows[parameter], rows["critical_speed"], s=8, alpha=0.7,
-                            c=None if by is None else rows[by], cmap="viridis")
+                            **({} if by is None else {"c": rows[by], "cmap": "viridis"}))
         if by is not None:
             fig.colorbar(points, ax=ax, label=_label(by))
         ax.set_xlabel(_label(parameter))
+        _readable_ticks(ax.xaxis)
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("critical speed [m/s]")
     rest = _not_critical(table)

@@ -161,3 +161,46 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resume_computes_the_rest(tmp_path)
         expected = railss.parameter_study("seed", design, pool).table
     pd.testing.assert_frame_equal(table, expected, check_exact=True)
     assert f"{2 * saved} variants were read back" in (out / "summary.html").read_text()
+
+
+SOBOL_10 = """
+vehicle = "seed"
+design = "sobol"
+samples = 10
+seed = 2
+
+[distributions]
+gamma = ["uniform", 0.05, 0.3]
+"""
+
+
+def test_railss_study_refuses_a_used_directory_first_naming_its_option(tmp_path, capsys):
+    # a directory holding a study: refused before the design is drawn (so before scipy's
+    # note on 10 samples), naming the command's --resume, not the Python argument
+    spec = _spec(tmp_path, SOBOL_10)
+    out = tmp_path / "out"
+    (out / "chunks").mkdir(parents=True)
+    (out / "study.json").write_text('{"n_variants": 10}')
+    assert main(["study", str(spec), "--out", str(out), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "warning" not in err, err
+    assert "holds a parameter study already (0 of 10 variants done)" in err
+    assert "--resume" in err and "resume=True" not in err
+    with pytest.raises(FileExistsError, match=r"give resume=True"):
+        study_report(spec, out)  # from Python: the argument
+
+
+def test_a_study_summary_keeps_its_sentences_apart_and_says_its_own_warning(tmp_path):
+    spec = _spec(tmp_path, SOBOL_10)
+    with pytest.warns(UserWarning) as caught, ThreadPoolExecutor(1) as pool:
+        page = study_report(spec, tmp_path / "out", executor=pool)
+    texts = [str(w.message) for w in caught]
+    assert not any("balance properties" in t for t in texts), texts  # scipy's, as is
+    assert not any("colormapping" in t for t in texts), texts  # one parameter: no colours
+    assert any("samples = 10 is not a power of 2" in t and "samples = 8" in t
+               and str(spec) in t for t in texts), texts
+    text = page.read_text()
+    # the base vehicle's critical speed: one item a line, not run together
+    assert "<li>linear critical speed 61.0 m/s (219.6 km/h)</li>" in text
+    assert "<li>crossing pole: 3.192 Hz, wavelength 19.11 m</li>" in text
+    assert "km/h)\n  crossing" not in text and "km/h) crossing" not in text

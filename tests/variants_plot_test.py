@@ -124,3 +124,26 @@ def test_sobol_indices_plot_as_their_csv():
     # without the context column: the critical speed, the default output
     assert "critical speed" in railss.sobol_indices_plot(
         _from_csv(indices.table)).axes[0].get_title()
+
+
+def test_the_scatters_x_tick_labels_are_short_and_apart():
+    # stiffnesses and dampings of 1e5-1e6: no "100000150000200000", no offset (+1.1e6)
+    rng = np.random.default_rng(0)
+    table = pd.DataFrame({"c_sy": rng.uniform(1e5, 4e5, 50),
+                          "k_px=k_py": rng.uniform(1.1e6, 1.3e6, 50),
+                          "critical_speed": rng.uniform(50, 70, 50), "status": "critical"})
+    fig = railss.critical_speed_scatter_plot(table, ["c_sy", "k_px=k_py"])
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    panels = [ax for ax in fig.axes if ax.get_xlabel() in ("c_sy [N s/m]", "k_px=k_py [N/m]")]
+    assert len(panels) == 2
+    for ax in panels:
+        lo, hi = ax.get_xlim()
+        labels = [label for label, tick in zip(ax.get_xticklabels(), ax.get_xticks())
+                  if label.get_text() and lo <= tick <= hi]
+        assert 3 <= len(labels) <= 6
+        boxes = [label.get_window_extent(renderer) for label in labels]
+        gaps = [b.x0 - a.x1 for a, b in zip(boxes, boxes[1:])]
+        assert min(gaps) > 20, [label.get_text() for label in labels]
+        assert "+" not in ax.xaxis.get_offset_text().get_text()
+        assert not ax.xaxis.get_major_formatter().get_useOffset()
