@@ -338,7 +338,7 @@ def build_parser():
 
     p = commands.add_parser("locus", help="root locus versus speed, as a figure",
                             description="Plot every pole of the vehicle as speed rises, "
-                                        "branches coloured by speed, the crossing marked.")
+                                        "one colour per mode, the crossings marked.")
     _add_vehicle(p)
     _add_speed_range(p, *search)
     n_speeds = defaults["cli.locus_n_speeds"]

@@ -238,8 +238,9 @@ def _pole_locus(results):
     speeds = results.study.speeds
     return _Section("locus", "Root locus versus speed", [
         _Text("locus", {"v_min": speeds[0], "v_max": speeds[-1], "n": len(speeds)}),
-        _Figure("pole_locus", "Poles versus speed, coloured by speed; the star marks the "
-                "crossing into the right half-plane.",
+        _Figure("pole_locus", "Poles versus speed, one colour per mode (named in the "
+                "legend); the star marks the critical speed, the first crossing into the "
+                "right half-plane.",
                 stability_plot.pole_locus_plot(results.locus), ("pole_locus",)),
         _Data("pole_locus", results.locus.to_pandas())])
 

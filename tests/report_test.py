@@ -579,3 +579,35 @@ def test_progress_on_stderr_only_when_asked_or_a_terminal(tmp_path, monkeypatch,
                   sensitivity_parameters=["gamma"], bode_hz=(1.0, 2.0, 3), progress=True)
     err = capsys.readouterr().err
     assert "railss study" in err and "railss report" in err
+
+
+def figure_colours_by(fig):
+    """What the root locus colours its branches by: "mode" when every branch is one colour
+    and the colour follows the mode label, "speed" when a branch's colour varies."""
+    from matplotlib.collections import LineCollection
+    ax = fig.axes[0]
+    branches = [c for c in ax.collections if isinstance(c, LineCollection)]
+    colours = [np.unique(np.round(c.get_colors(), 6), axis=0) for c in branches]
+    if any(len(c) > 1 or c.size == 0 for c in colours):
+        return "speed"
+    return "mode"
+
+
+def test_the_locus_caption_and_help_say_how_the_figure_colours(tmp_path, monkeypatch, capsys):
+    """Issue 16, item 2: the figure colours its branches by mode; the words must say so."""
+    kept = {}
+
+    def keep(item, folder):
+        kept[item.name] = (item.caption, figure_colours_by(item.figure))
+        return quick_save(item, folder)
+
+    monkeypatch.setattr(report_html, "save_figure", keep)
+    only(monkeypatch, "locus")
+    write(canned(), tmp_path / "r")
+    caption, colours = kept["pole_locus"]
+    assert colours == "mode"
+    assert "by speed" not in caption and "colour per mode" in caption
+    with pytest.raises(SystemExit):
+        railss.cli.main(["locus", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert "by speed" not in help_text and "colour per mode" in help_text
