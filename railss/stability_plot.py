@@ -71,30 +71,115 @@ def _mode_colours(labels):
     return colours
 
 
-def _crossing_markers(ax, critical):
-    """Mark every crossing of the critical-speed result on the imaginary axis; the first
-    crossing into Re s > 0 (the critical speed) starred and annotated, the others in the legend.
+def _branch_styles(locus):
+    """``(colour, linestyle)`` of every branch of a locus, the same in every plot of it.
+
+    The colour is the mode label's (:func:`_mode_colours`); a second or third branch of the
+    same label (in the same half-plane) gets a darker or lighter shade of it and a dashed or
+    dotted line, so that no two branches look alike.
+    """
+    from matplotlib.colors import to_rgb
+
+    colours = _mode_colours(locus.labels)
+    seen, styles = {}, []
+    for branch, label in zip(locus.poles.T, locus.labels):
+        key = (label, np.mean(branch.imag) >= 0)
+        k = seen[key] = seen.get(key, -1) + 1
+        base = np.array(to_rgb(colours[label]))
+        shade = [1.0, 0.55, -0.45, 0.3, -0.7][k % 5]  # >0: darker by (1 - shade), <0: lighter
+        colour = base * shade if shade > 0 else base + (1 - base) * -shade
+        if k == 0:
+            colour = base
+        styles.append((tuple(float(c) for c in colour), ["-", "--", ":", "-.", "-"][k % 5]))
+    return styles
+
+
+_MOVES = 0.01  # a branch whose part in view spans less than this (axes fraction) is a dot
+_COVERED = 0.004  # a branch within this (axes fraction) of another everywhere is under it
+_ON_AXIS = 0.05  # a real pole's branch, drawn on the real axis, shows if it spans this
+
+
+def _to_axes(points, xlim, ylim):
+    """Complex poles as (n, 2) axes-fraction coordinates of a view."""
+    return np.column_stack([(points.real - xlim[0]) / (xlim[1] - xlim[0]),
+                            (points.imag - ylim[0]) / (ylim[1] - ylim[0])])
+
+
+def _distance_to_path(points, path):
+    """Distance of each of ``points`` (n, 2) to the polyline ``path`` (m, 2)."""
+    a, b = path[:-1], path[1:]
+    if len(a) == 0:
+        return np.linalg.norm(points - path[0], axis=1)
+    ab = b - a
+    length = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    t = np.clip(np.einsum("pij,ij->pi", points[:, None, :] - a[None], ab) / length, 0, 1)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1)
+
+
+def branches_in_view(locus, xlim, ylim):
+    """The branches a reader can see in a view of the locus: ``{branch: under}``.
+
+    A branch is in view when its part inside the limits (upper half-plane) is a line, not a
+    dot (it spans at least ``_MOVES`` of the axes; a real pole's, on the real axis and its
+    line, ``_ON_AXIS``); ``under`` is True for a branch that lies
+    everywhere within ``_COVERED`` of another one in view (the two coincide): it is drawn
+    wider, beneath it, so that both show.
+    """
+    shown = {}
+    for b, branch in enumerate(locus.poles.T):
+        inside = ((branch.real >= xlim[0]) & (branch.real <= xlim[1])
+                  & (branch.imag >= max(ylim[0], 0.0)) & (branch.imag <= ylim[1]))
+        if not inside.any():
+            continue
+        points = _to_axes(branch[inside], xlim, ylim)
+        on_axis = np.all(np.abs(branch[inside].imag) / (ylim[1] - ylim[0]) < _COVERED)
+        if np.ptp(points, axis=0).max() >= (_ON_AXIS if on_axis else _MOVES):
+            shown[b] = points
+    under = {}
+    for b, points in shown.items():
+        under[b] = any(not under.get(other, False) and other != b
+                       and _distance_to_path(points, shown[other]).max() < _COVERED
+                       for other in shown if other not in under or other < b)
+    return under
+
+
+def _crossing_markers(ax, critical, xlim, ylim):
+    """Mark every crossing of the critical-speed result on the imaginary axis, each with its
+    own marker and note: the critical speed (the first crossing into Re s > 0) a star, the
+    others numbered triangles (up: into Re s > 0 as the speed rises, down: out of it). The
+    markers are made small enough not to cover one another where crossings lie close.
     """
     table = getattr(critical, "crossings", None)
     table = None if table is None else table.to_pandas()
     rows = [] if table is None else list(table[table.frequency > 0].itertuples())
-    for row in rows:
-        if critical.status == "critical" and row.speed == critical.speed:
-            continue
+    rows.sort(key=lambda row: row.frequency)
+    omegas = np.array([2 * np.pi * row.frequency for row in rows])
+    height = ax.get_position().height * ax.figure.get_figheight() * 72  # axes height [pt]
+    at = (omegas - ylim[0]) / (ylim[1] - ylim[0]) * height  # [pt] from the bottom
+    gaps = np.diff(at)
+    size = float(np.clip(0.9 * gaps.min(), 6.0, 13.0)) if len(gaps) else 13.0
+    placed = -np.inf
+    for k, (row, omega, y) in enumerate(zip(rows, omegas, at)):
+        first = critical.status == "critical" and row.speed == critical.speed
         into = row.direction > 0
-        ax.plot(0.0, 2 * np.pi * row.frequency, "^" if into else "v", color="crimson" if into
-                else "seagreen", markersize=9, markeredgecolor="k", zorder=5,
-                label=f"{'into' if into else 'out of'} Re s > 0 at {row.speed:.1f} m/s, "
-                      f"{row.frequency:.2f} Hz")
-    if critical.status == "critical":
-        omega = 2 * np.pi * critical.frequency
-        ax.plot(0.0, omega, "*", color="crimson", markersize=15, markeredgecolor="k",
-                zorder=6, label="critical speed: first crossing into Re s > 0")
-        ax.annotate(f"critical speed {_speed_text(critical.speed)}\n{critical.frequency:.2f} Hz,"
-                    f" {critical.mode}", (0.0, omega), xytext=(-12, 24),
-                    textcoords="offset points", ha="right", fontsize=9,
-                    bbox=dict(boxstyle="round", facecolor="white", alpha=0.9),
-                    arrowprops=dict(arrowstyle="->", color="crimson"))
+        colour = "crimson" if into else "seagreen"
+        face = "gold" if first else colour
+        what = ("critical speed: first crossing into Re s > 0" if first else
+                f"{'into' if into else 'out of'} Re s > 0")
+        line, = ax.plot(0.0, omega, "*" if first else ("^" if into else "v"), color=face,
+                        markersize=size, markeredgecolor="k", markeredgewidth=0.6,
+                        zorder=6 if first else 5, linestyle="", label=f"{k + 1}: {what}")
+        line.set_gid("crossing")
+        text = (f"{k + 1}: {_speed_text(row.speed)}, {row.frequency:.2f} Hz"
+                + (f"\ncritical speed, {critical.mode}" if first else
+                   f"\n{what}, {row.mode}" if getattr(row, "mode", None) else f"\n{what}"))
+        placed = max(y + 14.0, placed + 34.0)  # two lines of 8 pt text, one above the other
+        ax.annotate(text, (0.0, omega), xytext=(-14, placed - y), textcoords="offset points",
+                    ha="right", va="bottom", fontsize=8,
+                    bbox=dict(boxstyle="round", facecolor="white", alpha=0.9,
+                              edgecolor=colour),
+                    arrowprops=dict(arrowstyle="->", color=colour))
 
 
 def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="viridis"):
@@ -111,14 +196,18 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
         around the poles with damping ratio below 0.5.
     color : {"mode", "speed"}
         ``"mode"``: one colour per mode label (a branch is one physical mode: it is followed by
-        its eigenvector), the legend naming those in view, a cross at the lowest speed and a
-        dot at the highest; ``"speed"``: every branch coloured by speed, with a colour bar.
+        its eigenvector; a second branch of the same label in a shade of it, dashed), the
+        legend naming the branches in view (those that are more than a dot there), a cross at
+        the lowest speed and a dot at the highest; ``"speed"``: every branch coloured by speed,
+        with a colour bar.
     cmap : str
         Colour map of the speed (``color="speed"``).
 
     Returns
     -------
     matplotlib.figure.Figure
+        Each crossing is a marker line of gid ``"crossing"``, numbered in its legend entry
+        and its note.
     """
     if color not in ("mode", "speed"):
         raise ValueError(f"color must be 'mode' or 'speed', got {color!r}")
@@ -128,21 +217,20 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
     xlim, ylim = xlim or default_x, ylim or default_y
     norm = Normalize(speeds[0], speeds[-1])
     middle = 0.5 * (speeds[1:] + speeds[:-1])
-    colours = _mode_colours(locus.labels)
-    named = set()
-    for branch, label in zip(locus.poles.T, locus.labels):
+    styles = _branch_styles(locus)
+    in_view = branches_in_view(locus, xlim, ylim)
+    for b, (branch, label) in enumerate(zip(locus.poles.T, locus.labels)):
         points = np.column_stack([branch.real, branch.imag])
         segments = np.stack([points[:-1], points[1:]], axis=1)
         if color == "speed":
             lines = LineCollection(segments, cmap=cmap, norm=norm, linewidth=1.6)
             lines.set_array(middle)
         else:
-            inside = ((branch.real >= xlim[0]) & (branch.real <= xlim[1])
-                      & (branch.imag >= max(ylim[0], 0.0)) & (branch.imag <= ylim[1]))
-            show = inside.any() and label not in named
-            named |= {label} if show else set()
-            lines = LineCollection(segments, colors=[colours[label]], linewidth=1.8,
-                                   label=label if show else None)
+            under = in_view.get(b, False)
+            colour, style = styles[b]
+            lines = LineCollection(segments, colors=[colour], linewidth=4.5 if under else 1.8,
+                                   linestyles=style, zorder=1.5 if under else 2,
+                                   label=f"branch {b}: {label}" if b in in_view else None)
         ax.add_collection(lines)
     ax.plot(locus.poles[0].real, locus.poles[0].imag, "x", color="0.3", markersize=5,
             label=f"poles at {speeds[0]:g} m/s")
@@ -156,9 +244,9 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
         bar.set_label("speed [m/s]")
         extra = bar.ax.secondary_yaxis("left", functions=(lambda v: v * KMH, lambda k: k / KMH))
         extra.set_ylabel("speed [km/h]")
-    _crossing_markers(ax, locus.critical)
     ax.set_xlim(xlim)
     ax.set_ylim(ylim)
+    _crossing_markers(ax, locus.critical, xlim, ylim)
     ax.set_xlabel("real part Re s [1/s]")
     ax.set_ylabel("imaginary part Im s [rad/s]")
     ax.set_title(f"{locus.vehicle}: poles versus speed, {speeds[0]:g}-{speeds[-1]:g} m/s")
@@ -166,7 +254,7 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
         ax.legend(loc="lower left", fontsize=9)
     else:
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
-                  title="mode (colour) and crossings", title_fontsize=8)
+                  title="branches in view: mode label; crossings", title_fontsize=8)
     ax.grid(True, alpha=0.3)
     return fig
 

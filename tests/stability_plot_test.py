@@ -25,6 +25,13 @@ def locus():
 
 
 @pytest.fixture(scope="module")
+def report_locus():
+    """The report's locus: the study's speed grid (1-150 m/s)."""
+    from railss.study import speed_grid
+    return railss.pole_locus("seed", speed_grid())
+
+
+@pytest.fixture(scope="module")
 def sweep():
     return railss.critical_speed_sweep("seed", "gamma", np.linspace(0.02, 0.4, 6))
 
@@ -111,15 +118,16 @@ def test_pole_locus_plot_marks_the_crossing(locus, tmp_path):
     assert len(collections) == locus.poles.shape[1]
     segments = collections[0].get_segments()
     assert np.allclose(segments[0][0], [locus.poles[0, 0].real, locus.poles[0, 0].imag])
-    colour = {}
-    for lines, label in zip(collections, locus.labels):
-        colour.setdefault(label, tuple(lines.get_colors()[0]))
-        assert tuple(lines.get_colors()[0]) == colour[label], f"{label!r} in two colours"
     legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    assert crossing.mode in legend and len(set(colour.values())) == len(colour)
-    # Every crossing of the locus's range is marked: the star and one triangle per other one.
-    others = [t for t in legend if "Re s > 0 at" in t]
-    assert len(others) == len(crossing.crossings) - 1 and "into Re s > 0 at 67.6 m/s" in others[0]
+    assert any(crossing.mode in t for t in legend)
+    # No two branches in view look alike (a mode's colour, a shade and dashes for a repeat).
+    shown = [c for c in collections if c.get_label() and not c.get_label().startswith("_")]
+    looks = {(tuple(np.round(c.get_colors()[0], 4)), str(c.get_linestyle())) for c in shown}
+    assert len(looks) == len(shown)
+    # Every crossing of the locus's range is marked and numbered.
+    others = [t for t in legend if "Re s > 0" in t]
+    assert len(others) == len(crossing.crossings)
+    assert any("67.6 m/s" in n for n in notes), notes
     assert_no_overlapping_text(fig)
     saved(fig, tmp_path, "locus")
     by_speed = sp.pole_locus_plot(locus, color="speed")
@@ -308,3 +316,69 @@ def test_root_locus_script(tmp_path):
                            str(out)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert out.stat().st_size > 10_000 and str(out) in done.stdout
+
+
+def visible_branches(locus, ax):
+    """The branches with a line (not a dot) inside the axes' limits, in the upper half-plane:
+    a span of 1 % of the axes, 5 % for a real pole (it lies on the real axis's line)."""
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    visible = []
+    for b, branch in enumerate(locus.poles.T):
+        inside = ((branch.real >= x0) & (branch.real <= x1) & (branch.imag >= max(y0, 0))
+                  & (branch.imag <= y1))
+        if not inside.any():
+            continue
+        span = max(np.ptp(branch.real[inside]) / (x1 - x0), np.ptp(branch.imag[inside]) / (y1 - y0))
+        real = np.all(np.abs(branch.imag[inside]) / (y1 - y0) < 0.004)
+        if span >= (0.05 if real else 0.01):
+            visible.append(b)
+    return visible
+
+
+def test_locus_legend_lists_exactly_the_branches_in_view(report_locus):
+    """Issue 16, item 15: on main the legend named 10 modes, 5 of them dots under the markers
+    of the lowest speed or lines on the real axis."""
+    fig = sp.pole_locus_plot(report_locus)
+    ax = fig.axes[0]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    modes = [t for t in legend if "Re s > 0" not in t and not t.startswith("poles at")]
+    visible = visible_branches(report_locus, ax)
+    assert {t.split(": ", 1)[-1] for t in modes} == {report_locus.labels[b] for b in visible}
+    assert modes == [f"branch {b}: {report_locus.labels[b]}" for b in visible]
+    # A branch that lies on another one all along is drawn wider, beneath it.
+    from matplotlib.collections import LineCollection
+    lines = [c for c in ax.collections if isinstance(c, LineCollection)]
+    scale = np.array([ax.get_xlim()[1] - ax.get_xlim()[0], ax.get_ylim()[1] - ax.get_ylim()[0]])
+    for a, b in itertools.permutations(visible, 2):
+        pa = np.column_stack([report_locus.poles[:, a].real, report_locus.poles[:, a].imag])
+        pb = np.column_stack([report_locus.poles[:, b].real, report_locus.poles[:, b].imag])
+        gap = np.abs((pa - pb) / scale).max()
+        if gap < 0.002 and a < b:
+            assert lines[a].get_linewidth()[0] > 2 * lines[b].get_linewidth()[0], (a, b)
+            assert lines[a].get_zorder() < lines[b].get_zorder()
+
+
+def test_locus_marks_every_crossing_visibly(report_locus):
+    """Issue 16, item 15: on main the 67.6 m/s crossing's triangle lay under the critical
+    speed's star, and the two triangles differed only in the legend's text."""
+    fig = sp.pole_locus_plot(report_locus)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    crossings = report_locus.critical.crossings.to_pandas()
+    crossings = crossings[crossings.frequency > 0]
+    boxes = []
+    for row in crossings.itertuples():
+        omega = 2 * np.pi * row.frequency
+        (marker,) = [line for line in ax.lines if len(line.get_xdata()) == 1
+                     and line.get_xdata()[0] == 0.0 and np.isclose(line.get_ydata()[0], omega)]
+        assert marker.get_visible() and marker.get_markersize() >= 5
+        x, y = ax.transData.transform((0.0, omega))
+        half = marker.get_markersize() * fig.dpi / 72 / 2
+        boxes.append((row.speed, (x - half, y - half, x + half, y + half)))
+        notes = [t for t in ax.texts if f"{row.speed:.1f} m/s" in t.get_text()
+                 and f"{row.frequency:.2f} Hz" in t.get_text()]
+        assert len(notes) == 1, f"the crossing at {row.speed:.1f} m/s has no note of its own"
+    for (va, a), (vb, b) in itertools.combinations(boxes, 2):
+        apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+        assert apart, f"the markers of {va:.1f} and {vb:.1f} m/s cover each other"
+    assert_no_overlapping_text(fig)
