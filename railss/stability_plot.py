@@ -547,6 +547,26 @@ def critical_speed_sweep_plot(sweep, ax=None):
     return fig
 
 
+def _two_sided_ticks(low, high, steps_per_tick=3):
+    """Round colour-bar ticks for data from ``low`` to ``high`` about zero, each side of zero
+    on its own scale: ``(ticks, levels)``, the levels ``steps_per_tick`` per tick interval
+    from a round value at or below ``low`` (at most 0) to one at or above ``high``."""
+    from matplotlib.ticker import MaxNLocator
+
+    low, high = min(low, -1e-6), max(high, 1e-6)
+    locator = MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10])
+    below = locator.tick_values(low, 0.0)
+    below = below[below <= 0]
+    below = below[np.searchsorted(below, low, side="right") - 1:]  # from the tick below low
+    above = locator.tick_values(0.0, high)
+    above = above[above >= 0]
+    above = above[:np.searchsorted(above, high, side="left") + 1]  # to the tick above high
+    ticks = np.unique(np.round(np.r_[below, above], 12))
+    levels = np.unique(np.concatenate([np.linspace(a, b, steps_per_tick + 1)
+                                       for a, b in zip(ticks[:-1], ticks[1:])]))
+    return ticks, levels
+
+
 def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
     """The stability map as a filled contour, with the stability boundary on it.
 
@@ -571,14 +591,12 @@ def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
         raise ValueError(f"quantity must be one of {tuple(names)}, got {quantity!r}")
     fig, ax = figure_and_axes(ax, (8.5, 6.0))
     data = getattr(smap, quantity)
-    # As many levels on the stable side as on the unstable one, whatever their ranges.
-    low = min(float(np.min(data)), -1e-6)
-    high = max(float(np.max(data)), 1e-6)
-    levels = np.r_[np.linspace(low, 0.0, 12, endpoint=False), np.linspace(0.0, high, 13)]
+    # Each side of zero its own scale (TwoSlopeNorm), with round ticks on each side.
+    ticks, levels = _two_sided_ticks(float(np.min(data)), float(np.max(data)))
     cmap = "RdBu" if quantity == "min_damping" else "RdBu_r"  # unstable is red
     filled = ax.contourf(smap.speeds, smap.values, data, levels=levels, cmap=cmap,
-                         norm=TwoSlopeNorm(0.0, low, high))
-    bar = fig.colorbar(filled, ax=ax)
+                         norm=TwoSlopeNorm(0.0, levels[0], levels[-1]))
+    bar = fig.colorbar(filled, ax=ax, ticks=ticks)
     bar.set_label(names[quantity])
     if np.any(smap.growth > 0) and np.any(smap.growth <= 0):
         ax.contour(smap.speeds, smap.values, smap.growth, levels=[0.0], colors="k",
@@ -592,7 +610,9 @@ def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
                 markersize=4)
         handles.append(Line2D([], [], marker="o", color="gold", markeredgecolor="k",
                               linestyle="", label="critical speed (refined)"))
-    ax.legend(handles=handles, loc="upper right", fontsize=9)
+    # Below the axes: inside, any corner would cover part of the map.
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=2,
+              fontsize=9, frameon=False)
     ax.set_xlabel("speed [m/s]")
     ax.set_ylabel(f"{smap.description} {smap.parameter} [{smap.unit}]".strip())
     _kmh(ax, "x")

@@ -382,3 +382,25 @@ def test_locus_marks_every_crossing_visibly(report_locus):
         apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
         assert apart, f"the markers of {va:.1f} and {vb:.1f} m/s cover each other"
     assert_no_overlapping_text(fig)
+
+
+def test_stability_map_has_round_ticks_and_a_legend_off_the_map(sweep):
+    """Issue 16, item 19: on main the colour bar's ticks were odd fractions of the data's
+    range (0.0791, -0.1077) and the legend covered the map's top right corner."""
+    smap = railss.stability_map("seed", np.linspace(1.0, 150.0, 25), "gamma",
+                                np.linspace(0.02, 0.4, 12))
+    for quantity in ("min_damping", "max_real"):
+        fig = sp.stability_map_plot(smap, quantity=quantity, sweep=sweep)
+        ax, bar = fig.axes[0], fig.axes[1]
+        ticks = [t for t in bar.get_yticks() if bar.get_ylim()[0] <= t <= bar.get_ylim()[1]]
+        assert len(ticks) >= 4, ticks
+        for tick in ticks:  # one or two significant digits: 0.08, -0.25, 2.5, 0.0
+            assert tick == 0 or np.isclose(tick, float(f"{tick:.2g}"), rtol=1e-9, atol=0), ticks
+        assert 0.0 in np.round(ticks, 12)
+        data = getattr(smap, quantity)
+        assert bar.get_ylim()[0] <= data.min() and bar.get_ylim()[1] >= data.max()
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        legend = ax.get_legend().get_window_extent(renderer)
+        assert not legend.overlaps(ax.get_window_extent(renderer)), "the legend covers the map"
+        assert_no_overlapping_text(fig)
