@@ -249,7 +249,8 @@ def _damping(results):
     return _Section("damping", "Damping ratio versus speed, per mode", [
         _Text("damping"),
         _Figure("damping", "Damping ratio (top) and damped frequency (bottom) of each mode "
-                "versus speed.", stability_plot.damping_plot(results.locus), ("pole_locus",))])
+                "versus speed; a sharp bend is where the frequencies of two modes meet and "
+                "the modes couple (a finer speed grid draws the same bend).", stability_plot.damping_plot(results.locus), ("pole_locus",))])
 
 
 def _speed_name(v):
@@ -263,18 +264,47 @@ def _frame(result):
     return result.to_pandas() if hasattr(result, "to_pandas") else result
 
 
+#: A real part below this fraction of the largest |pole| of a table is zero to the
+#: eigensolver's accuracy (its error is a few machine epsilons of the matrix's norm, which
+#: the largest |pole| bounds from below).
+SOLVER_RTOL = 1e-10
+
+
+def zero_to_solver_accuracy(poles, damping, scale=None):
+    """The poles and damping ratios of one speed's modes, with real parts and damping ratios
+    that are zero to the eigensolver's accuracy (``|Re s| <= SOLVER_RTOL * scale``, ``scale``
+    [1/s] by default the largest ``|s|`` given: give the whole spectrum's when showing a
+    part of it) set to
+    exactly 0 (``+0.0``): at a crossing of the imaginary axis the solver gives rounding noise
+    such as a damping ratio of 4.4e-17, which a table should print as 0.
+
+    Returns ``(poles, damping)`` as new arrays (complex [1/s], [-]); only for display, the
+    data files keep the solver's numbers.
+    """
+    poles = np.asarray(poles, dtype=complex)
+    damping = np.asarray(damping, dtype=float)
+    if scale is None:
+        scale = np.abs(poles).max() if poles.size else 0.0
+    noise = np.abs(poles.real) <= SOLVER_RTOL * scale
+    return (np.where(noise, 0.0 + 1j * poles.imag, poles),
+            np.where(noise, 0.0, damping))
+
+
 def _mode_tables(results):
     shown = defaults["report.n_modes_shown"]
     parts = [_Text("modes", {"shown": shown, **_no_critical(results)})]
     for v in results.mode_speeds:
         table = _frame(results.modes[v])
         least = table.nsmallest(shown, "damping_ratio")
+        poles, damping = zero_to_solver_accuracy(
+            least["pole"].to_numpy(complex), least["damping_ratio"].to_numpy(float),
+            scale=np.abs(table["pole"].to_numpy(complex)).max())
         view = pd.DataFrame({
             "mode": least["label"], "damped frequency [Hz]": least["damped_frequency_hz"],
             "natural frequency [Hz]": least["frequency_hz"],
-            "damping ratio [-]": least["damping_ratio"],
+            "damping ratio [-]": damping,
             "pole [1/s]": [f"{p.real:.4g} {'+' if p.imag >= 0 else '-'} {abs(p.imag):.4g}j"
-                           for p in least["pole"]]})
+                           for p in poles]})
         parts += [_Text("speed_heading", {"speed": v, "label": results.speed_labels[v]}),
                   _Table(f"modes_{_speed_name(v)}", f"The {shown} least damped of "
                          f"{len(table)} modes at {v:.4g} m/s", table, view)]

@@ -74,24 +74,19 @@ def _mode_colours(labels):
 def _branch_styles(locus):
     """``(colour, linestyle)`` of every branch of a locus, the same in every plot of it.
 
-    The colour is the mode label's (:func:`_mode_colours`); a second or third branch of the
-    same label (in the same half-plane) gets a darker or lighter shade of it and a dashed or
-    dotted line, so that no two branches look alike.
+    One colour per mode label (:func:`_mode_colours`, the least damped first); a second or third branch of the same
+    label (in the same half-plane: a pole and its conjugate look alike) gets a colour of its
+    own and a dashed or dotted line, so that no two branches look alike.
     """
-    from matplotlib.colors import to_rgb
-
-    colours = _mode_colours(locus.labels)
-    seen, styles = {}, []
-    for branch, label in zip(locus.poles.T, locus.labels):
-        key = (label, np.mean(branch.imag) >= 0)
-        k = seen[key] = seen.get(key, -1) + 1
-        base = np.array(to_rgb(colours[label]))
-        shade = [1.0, 0.55, -0.45, 0.3, -0.7][k % 5]  # >0: darker by (1 - shade), <0: lighter
-        colour = base * shade if shade > 0 else base + (1 - base) * -shade
-        if k == 0:
-            colour = base
-        styles.append((tuple(float(c) for c in colour), ["-", "--", ":", "-.", "-"][k % 5]))
-    return styles
+    keys, seen, least = [], {}, {}
+    for branch, label, damping in zip(locus.poles.T, locus.labels, locus.damping_ratio.T):
+        half = label, bool(np.mean(branch.imag) >= 0)
+        seen[half] = seen.get(half, -1) + 1
+        keys.append((label, seen[half]))
+        least[keys[-1]] = min(least.get(keys[-1], np.inf), float(np.nanmin(damping)))
+    # The strong colours first to the least damped branches: those a reader looks for.
+    colours = _mode_colours(sorted(least, key=lambda key: (least[key], keys.index(key))))
+    return [(colours[key], ["-", "--", ":", "-."][key[1] % 4]) for key in keys]
 
 
 _MOVES = 0.01  # a branch whose part in view spans less than this (axes fraction) is a dot
@@ -340,8 +335,12 @@ def pole_map_plot(modes, v=None, ax=None, labels=3, **kwargs):
 def damping_plot(locus, ax=None, max_damping=0.5):
     """Damping ratio and frequency of each mode versus speed, one line per branch.
 
-    Colours are the mode labels' (as in :func:`pole_locus_plot`); a second branch with the same
-    label is dashed.
+    Colours and line styles are the branches' in :func:`pole_locus_plot` (the mode label's
+    colour; a second branch of the same label a shade of it, dashed). A branch that lies on
+    another one all along (in both axes) is drawn wider, beneath it, so that both show.
+    Sharp bends where the frequencies of two modes meet (e.g. the kinematic frequency of
+    hunting, rising with speed, passing a carbody mode's at 5-15 m/s) are the modes
+    coupling there, not the speed grid: a finer grid draws the same bends.
 
     Parameters
     ----------
@@ -365,17 +364,27 @@ def damping_plot(locus, ax=None, max_damping=0.5):
     show = [b for b in range(locus.poles.shape[1])
             if np.mean(locus.poles[:, b].imag) > 0 and damping[:, b].min() < max_damping]
     handles = []
-    colours = _mode_colours(locus.labels)  # the same colours as pole_locus_plot's
-    seen = {}
+    styles = _branch_styles(locus)  # the same as pole_locus_plot's
+    low = max(damping[:, show].min() * 1.1, -1.0) if show else -0.1
+    span_d = max_damping - low
+    span_f = max(float(np.nanmax(frequency[:, show])), 1e-9) if show else 1.0
+    under = set()
+    for b in show:  # lies on another shown branch (not itself beneath one) everywhere
+        if any(other != b and other not in under
+               and np.nanmax(np.abs(damping[:, b] - damping[:, other])) < _COVERED * span_d
+               and np.nanmax(np.abs(frequency[:, b] - frequency[:, other])) < _COVERED * span_f
+               for other in show):
+            under.add(b)
     for b in show:
         label = locus.labels[b]
-        seen[label] = seen.get(label, -1) + 1  # a second branch of the same kind: dashed
+        colour, style = styles[b]
+        width, order = (4.5, 1.5) if b in under else (1.6, 2)
         oscillating = np.where(locus.poles[:, b].imag > 0, 1.0, np.nan)
-        line, = top.plot(locus.speeds, damping[:, b] * oscillating, color=colours[label],
-                         linestyle=["-", "--", ":"][seen[label] % 3],
+        line, = top.plot(locus.speeds, damping[:, b] * oscillating, color=colour,
+                         linestyle=style, linewidth=width, zorder=order,
                          label=f"branch {b}: {label}")
-        bottom.plot(locus.speeds, frequency[:, b] * oscillating, color=line.get_color(),
-                    linestyle=line.get_linestyle())
+        bottom.plot(locus.speeds, frequency[:, b] * oscillating, color=colour,
+                    linestyle=style, linewidth=width, zorder=order)
         handles.append(line)
     top.axhline(0.0, color="k", linewidth=0.8)
     critical = locus.critical
@@ -389,7 +398,7 @@ def damping_plot(locus, ax=None, max_damping=0.5):
     top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                title="branch: mode label", title_fontsize=8)
     top.set_ylabel("damping ratio [-]")
-    top.set_ylim(max(damping[:, show].min() * 1.1, -1.0) if show else -0.1, max_damping)
+    top.set_ylim(low, max_damping)
     bottom.set_ylabel("damped frequency [Hz]")
     bottom.set_xlabel("speed [m/s]")
     _kmh(top, "x")

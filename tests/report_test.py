@@ -8,6 +8,7 @@ seed through the command line, is built once for the module (``full``).
 """
 
 import base64
+import dataclasses
 import hashlib
 import json
 import re
@@ -611,3 +612,26 @@ def test_the_locus_caption_and_help_say_how_the_figure_colours(tmp_path, monkeyp
         railss.cli.main(["locus", "--help"])
     help_text = " ".join(capsys.readouterr().out.split())
     assert "by speed" not in help_text and "colour per mode" in help_text
+
+
+def test_mode_tables_print_zero_for_rounding_noise(tmp_path, monkeypatch):
+    """Issue 16, item 16: at the critical speed the solver gives a damping ratio of 4.4e-17
+    and a real part of -8.9e-16; the table prints 0 there, the data file keeps the numbers."""
+    results = canned()
+    v = results.critical_speed.speed
+    noisy = ModeTable(pd.DataFrame({
+        "pole": [-8.9e-16 + 20.06j, -0.5 + 19.6j, -300 + 0j],
+        "label": ["bogie hunting, in phase", "wheelset hunting", "creep"],
+        "frequency_hz": [3.19, 3.12, 47.7], "damped_frequency_hz": [3.19, 3.12, 0.0],
+        "damping_ratio": [4.4e-17, 0.0255, 1.0]}), vehicle="seed", speed=v)
+    results = dataclasses.replace(results, modes={**results.modes, v: noisy})
+    only(monkeypatch, "modes")
+    folder = tmp_path / "r"
+    page = write(results, folder).read_text(encoding="utf-8")
+    table = page[page.index(f"modes at {v:.4g} m/s"):]
+    table = table[:table.index("</table>")]
+    assert "e-17" not in table and "e-16" not in table
+    assert re.search(r">0 \+ 20\.06j<", table) and re.search(r">0<", table)
+    assert ">-0.5 + 19.6j<" in table and ">0.0255<" in table  # the others as they are
+    saved = pd.read_csv(folder / "data" / "modes_61p25mps.csv")  # v = 61.25 m/s
+    assert saved["damping_ratio"][0] == 4.4e-17

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import control
+import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -189,11 +190,14 @@ def test_damping_plot(locus, tmp_path):
     branch = int(legend[0].split(":")[0].split()[-1])
     expected = np.where(locus.poles[:, branch].imag > 0, locus.damping_ratio[:, branch], np.nan)
     assert np.allclose(first.get_ydata(), expected, equal_nan=True)
-    # One colour per mode label, the pole locus plot's.
-    colours = {}
+    # The pole locus plot's colours and line styles, branch by branch.
+    locus_fig = sp.pole_locus_plot(locus)
+    drawn = {c.get_label(): (tuple(np.round(c.get_colors()[0][:3], 6)), c.get_linestyle())
+             for c in locus_fig.axes[0].collections if c.get_label().startswith("branch ")}
     for line, text in zip(top.lines, [t for t in legend if t.startswith("branch ")]):
-        colours.setdefault(text.split(": ", 1)[1], line.get_color())
-        assert line.get_color() == colours[text.split(": ", 1)[1]]
+        if text in drawn:
+            assert tuple(np.round(matplotlib.colors.to_rgb(line.get_color()), 6)) == \
+                drawn[text][0], text
     assert_no_overlapping_text(fig)
     saved(fig, tmp_path, "damping")
 
@@ -404,3 +408,27 @@ def test_stability_map_has_round_ticks_and_a_legend_off_the_map(sweep):
         legend = ax.get_legend().get_window_extent(renderer)
         assert not legend.overlaps(ax.get_window_extent(renderer)), "the legend covers the map"
         assert_no_overlapping_text(fig)
+
+
+def test_damping_plot_tells_every_branch_apart(report_locus):
+    """Issue 16, item 16: on main four hunting branches were drawn in two colours, and the
+    bogie yaw branch in phase lay hidden under the one out of phase."""
+    fig = sp.damping_plot(report_locus)
+    top = fig.axes[0]
+    lines = [line for line in top.lines if line.get_label().startswith("branch ")]
+    looks = [(matplotlib.colors.to_hex(line.get_color()), line.get_linestyle())
+             for line in lines]
+    assert len(set(looks)) == len(looks), "two branches drawn alike"
+    hunting = [line for line in lines if "hunting" in line.get_label()]
+    assert len(hunting) >= 4
+    assert len({matplotlib.colors.to_hex(line.get_color()) for line in hunting}) == len(hunting)
+    # Two branches on top of each other all along: the one beneath is wider.
+    low, high = top.get_ylim()
+    for a, b in itertools.combinations(lines, 2):
+        if np.nanmax(np.abs(a.get_ydata() - b.get_ydata())) < 0.002 * (high - low):
+            below, above = sorted((a, b), key=lambda line: line.get_zorder())
+            assert below.get_linewidth() > 2 * above.get_linewidth(), (a.get_label(),
+                                                                        b.get_label())
+            break
+    else:
+        raise AssertionError("the seed's two bogie yaw branches should coincide")
