@@ -378,7 +378,10 @@ def _bode(results):
         name = f"bode_{body}"
         figure = response_plot.track_bode_plot(responses, speeds, outputs=outputs)
         parts += [_Figure(name, f"Bode plot of the {body} response to track alignment "
-                                f"({', '.join(outputs)}) at {', '.join(listed)} m/s.", figure,
+                                f"({', '.join(outputs)}) at {', '.join(listed)} m/s; the "
+                                "phase wrapped into +-180 degrees (the data file has it "
+                                f"unwrapped), the gain over the {response_plot.GAIN_DECADES}"
+                                " decades below its highest.", figure,
                           (name,)),
                   _Data(name, pd.concat(rows, ignore_index=True))]
     unstable = [f"{v:g}" for v in speeds if not results.is_stable(v)]

@@ -16,7 +16,7 @@ from .response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS, frequency_response, sim
 from .stability import critical_speed
 from .track import periodic_profile
 
-__all__ = ["track_bode_plot", "bode_gain_phase", "time_response_plot", "seed_time_plot", "seed_critical_plot",
+__all__ = ["track_bode_plot", "bode_gain_phase", "wrapped_phase", "time_response_plot", "seed_time_plot", "seed_critical_plot",
            "describe_output", "output_unit",
            # the default outputs of track_bode_plot, defined in railss.response since issue 15
            "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
@@ -78,13 +78,42 @@ def bode_gain_phase(response):
     return np.abs(data), np.degrees(np.unwrap(np.angle(data), axis=-1))
 
 
+def wrapped_phase(phase):
+    """A phase [deg] wrapped into [-180, 180), NaN where it wraps (so that a line breaks
+    there rather than crossing the axes): what the Bode plots draw.
+
+    Parameters
+    ----------
+    phase : array_like
+        Phase [deg] along frequency (last axis), e.g. :func:`bode_gain_phase`'s.
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``phase`` [deg].
+    """
+    phase = np.asarray(phase, dtype=float)
+    wrapped = (phase + 180.0) % 360.0 - 180.0
+    jumps = np.abs(np.diff(wrapped, axis=-1)) > 180.0
+    wrapped[..., 1:][jumps] = np.nan
+    return wrapped
+
+
+#: Decades of gain shown below the highest gain of a Bode plot's axes: the notches of the
+#: wheelbase filter (zeros of the delays) reach far below and would take the axis.
+GAIN_DECADES = 4
+
+
 def track_bode_plot(vehicle, speeds, outputs=None, omega=None, ax=None):
     """Bode plot of the response to the track profile at one or several speeds (docs/model.md
     "Track input").
 
     Gain and phase of each output per metre of track alignment under the leading wheelset
     (wheelset delays exact), against frequency [Hz]; secondary axes on top give the matching
-    track wavelength ``v / f`` [m] at the first two speeds. Computes with
+    track wavelength ``v / f`` [m] at every speed. The gain axis shows the
+    :data:`GAIN_DECADES` decades below the highest gain (the notches of the wheelbase filter
+    go deeper), the phase is wrapped into +-180 degrees (:func:`wrapped_phase`; the data
+    files keep :func:`bode_gain_phase`'s unwrapped phase). Computes with
     :func:`railss.frequency_response`, or draws responses already computed with it
     (python-control's compute-then-plot): ``track_bode_plot([frd_30, frd_50], [30, 50])``.
 
@@ -104,7 +133,9 @@ def track_bode_plot(vehicle, speeds, outputs=None, omega=None, ax=None):
         Angular frequencies [rad/s]; default 0.1 to 50 Hz. Not with given responses (they
         have their own).
     ax : array of matplotlib Axes, optional
-        Shape ``(2, len(outputs))``: gains on the first row, phases on the second.
+        Shape ``(2, len(outputs))``: gains on the first row, phases on the second (each gain
+        axis then gets its wavelength axes). By default a new figure of one row per output,
+        gain left and phase right, the wavelength axes above the first row.
 
     Returns
     -------
@@ -126,25 +157,52 @@ def track_bode_plot(vehicle, speeds, outputs=None, omega=None, ax=None):
         rows = [names.index(name) for name in outputs]
         responses = [r[rows, :] for r in responses]
         omega = responses[0].omega
-    fig, ax = _axes_grid(ax, 2, len(outputs), (4.2 * len(outputs), 5.6))
+    if ax is None:  # one row per output: page-wide text whatever their number
+        fig, grid = plt.subplots(len(outputs), 2, squeeze=False, sharex=True, layout="constrained",
+                                 figsize=(9.0, 2.3 * len(outputs) + 0.9 + 0.3 * speeds.size))
+        ax = grid.T
+        scaled = [ax[0, 0], ax[1, 0]]  # the wavelength axes above the first row
+        rows_per_output = True
+    else:
+        fig, ax = _axes_grid(ax, 2, len(outputs), None)
+        scaled = list(ax[0])
+        rows_per_output = False
     hz = omega / (2 * np.pi)
+    highest = np.zeros(len(outputs))
     for v, frd in zip(speeds, responses):
-        for k, (gain, phase) in enumerate(zip(*bode_gain_phase(frd))):
+        gains, phases = bode_gain_phase(frd)
+        for k, (gain, phase) in enumerate(zip(gains, wrapped_phase(phases))):
             ax[0, k].loglog(hz, gain, label=f"{v:g} m/s")
             ax[1, k].semilogx(hz, phase)
+            highest[k] = max(highest[k], float(np.nanmax(gain)))
     for k, name in enumerate(outputs):
         top, bottom = ax[0, k], ax[1, k]
+        if highest[k] > 0:
+            top.set_ylim(highest[k] * 10.0 ** -GAIN_DECADES, highest[k] * 2.0)
         top.set_ylabel(f"gain [{output_unit(name)} per m]")
         bottom.set_ylabel("phase [deg]")
-        bottom.set_xlabel("frequency [Hz]")
+        bottom.set_ylim(-180.0, 180.0)
+        bottom.set_yticks([-180, -90, 0, 90, 180])
         for axis in (top, bottom):
             axis.grid(True, which="both", alpha=0.3)
-        top.sharex(bottom)
-        top.tick_params(labelbottom=False)
-        for j, v in enumerate(speeds[:2]):
-            _wavelength_axis(top, v, offset=j)
-        top.set_title(f"{describe_output(name)}\n{name} / eta", fontsize="medium",
-                      **_above_wavelength_axes(min(speeds.size, 2)))
+        bottom.set_xlabel("frequency [Hz]")
+        if rows_per_output:
+            top.set_xlabel("frequency [Hz]")
+        else:  # gains above phases: the frequency axis below the phases only
+            top.sharex(bottom)
+            top.tick_params(labelbottom=False)
+        title = f"{describe_output(name)}, {name} / eta"
+        for axis, what in ((top, "gain"), (bottom, "phase")):
+            if axis in scaled:
+                for j, v in enumerate(speeds):
+                    _wavelength_axis(axis, v, offset=j)
+            axis.set_title(f"{title}: {what}", fontsize="medium",
+                           **(_above_wavelength_axes(speeds.size) if axis in scaled else {}))
+    if rows_per_output:  # the frequency labels on the last row only
+        for k in range(len(outputs) - 1):
+            for axis in ax[:, k]:
+                axis.set_xlabel("")
+                axis.tick_params(labelbottom=False)
     ax[0, 0].legend(title="speed", fontsize="small")
     return fig
 

@@ -17,7 +17,7 @@ def close_figures():
 def test_track_bode_plot_draws_the_frequency_response_in_hz():
     omega = 2 * np.pi * np.geomspace(0.5, 20.0, 50)
     fig = response_plot.track_bode_plot("seed", [30.0, 50.0], omega=omega)
-    gains = fig.axes[:3]
+    gains = fig.axes[0:6:2]  # one row per output: gain, phase
     assert len(fig.axes) >= 6, "three gain and three phase axes"
     line = gains[0].lines[1]  # 50 m/s, y_w1
     expected = np.abs(response.frequency_response("seed", 50.0, omega, outputs=["y_w1"])
@@ -27,7 +27,7 @@ def test_track_bode_plot_draws_the_frequency_response_in_hz():
     assert [t.get_text() for t in gains[0].get_legend().get_texts()] == ["30 m/s", "50 m/s"]
     assert gains[1].get_ylabel() == "gain [rad per m]", gains[1].get_ylabel()
     assert gains[2].get_ylabel() == "gain [m/s^2 per m]", gains[2].get_ylabel()
-    assert fig.axes[3].get_xlabel() == "frequency [Hz]", fig.axes[3].get_xlabel()
+    assert fig.axes[5].get_xlabel() == "frequency [Hz]", fig.axes[5].get_xlabel()
     tops = [a.get_xlabel() for a in gains[0].child_axes]
     assert tops == ["wavelength at 30 m/s [m]", "wavelength at 50 m/s [m]"], tops
 
@@ -42,7 +42,7 @@ def test_track_bode_plot_draws_into_given_axes():
 
 def test_track_bode_plot_draws_precomputed_responses_as_it_computes_them():
     """Compute-then-plot: the responses of frequency_response, with their speeds, give the
-    same lines (gain and unwrapped phase) as the vehicle and speeds."""
+    same lines (gain and phase) as the vehicle and speeds."""
     omega = 2 * np.pi * np.geomspace(0.5, 20.0, 80)
     responses = [response.frequency_response("seed", v, omega, outputs=list(
         railss.response.WHEELSET_OUTPUTS)) for v in (30.0, 50.0)]
@@ -53,10 +53,10 @@ def test_track_bode_plot_draws_precomputed_responses_as_it_computes_them():
         for a, b in zip(ours.lines, theirs.lines):
             np.testing.assert_array_equal(a.get_ydata(), b.get_ydata(),
                                           err_msg=f"{ours.get_ylabel()}: lines differ")
-    assert [a.get_title() for a in given.axes[:3]] == [a.get_title() for a in computed.axes[:3]]
+    assert [a.get_title() for a in given.axes[:6]] == [a.get_title() for a in computed.axes[:6]]
     one = response_plot.track_bode_plot(responses[1], 50.0, outputs=["psi_w1"])
     np.testing.assert_array_equal(one.axes[0].lines[0].get_ydata(),
-                                  computed.axes[1].lines[1].get_ydata(),
+                                  computed.axes[2].lines[1].get_ydata(),
                                   err_msg="one response, one output chosen")
 
 
@@ -127,3 +127,42 @@ def test_output_descriptions(name, words, unit):
     assert response_plot.describe_output(name) == words
     assert response_plot.output_unit(name) == unit
     assert name in railss.state_space("seed", 10.0).output_labels
+
+
+def test_bode_phase_is_wrapped_gain_readable_and_every_speed_has_its_wavelength_axis():
+    """Issue 16, item 17: on main the carbody's phase was unwrapped to -2500 degrees, its gain
+    axis spanned ten decades of the wheelbase filter's notches, and only the first two of
+    three speeds had a wavelength axis."""
+    speeds = [36.6, 48.8, 54.9]
+    fig = response_plot.track_bode_plot("seed", speeds, outputs=railss.response.CARBODY_OUTPUTS)
+    gains = [a for a in fig.axes if a.get_ylabel().startswith("gain")]
+    phases = [a for a in fig.axes if a.get_ylabel() == "phase [deg]"]
+    assert len(gains) == len(phases) == 3
+    for axis in phases:
+        assert len(axis.lines) == 3
+        for line in axis.lines:
+            y = np.asarray(line.get_ydata(), float)
+            assert np.isfinite(y).sum() > 0.9 * y.size
+            assert np.nanmin(y) >= -180.0 and np.nanmax(y) <= 180.0, axis.get_title()
+        assert axis.get_ylim() == (-180.0, 180.0)
+    for axis in gains:
+        low, high = axis.get_ylim()
+        assert np.log10(high / low) <= response_plot.GAIN_DECADES + 0.5, axis.get_ylabel()
+        assert high >= max(np.nanmax(line.get_ydata()) for line in axis.lines)
+    tops = sorted(child.get_xlabel() for child in gains[0].child_axes)
+    assert tops == sorted(f"wavelength at {v:g} m/s [m]" for v in speeds), tops
+    # The text at page width: a figure no wider than a page's figure, no text below 7 pt.
+    assert fig.get_figwidth() <= 9.5
+    fig.canvas.draw()
+    for axis in gains[0].child_axes + [gains[0]]:
+        for text in axis.get_xticklabels() + [axis.xaxis.label, axis.title]:
+            if text.get_text():
+                assert text.get_fontsize() >= 7, text.get_text()
+    # The wrapped phase is the unwrapped one modulo 360 degrees.
+    frd = response.frequency_response("seed", 54.9, 2 * np.pi * np.geomspace(0.1, 50.0, 600),
+                                      outputs=list(railss.response.CARBODY_OUTPUTS))
+    unwrapped = response_plot.bode_gain_phase(frd)[1][0]
+    drawn = np.asarray(phases[0].lines[2].get_ydata(), float)
+    ok = np.isfinite(drawn)
+    np.testing.assert_allclose(np.cos(np.radians(drawn[ok])), np.cos(np.radians(unwrapped[ok])),
+                               atol=1e-9)
