@@ -397,11 +397,18 @@ def _time_responses(results):
     figure, axes = plt.subplots(len(speeds), len(outputs), squeeze=False, sharex=True,
                                 figsize=(3.6 * len(outputs) + 1, 2.1 * len(speeds) + 0.8),
                                 layout="constrained")
-    frames, cut = [], []
+    frames, cut, beyond = [], [], []
+    geometry = results.contact_geometry
+    low, high, _ = response_plot.flange_clearance(geometry)
     for row, v, response in zip(axes, speeds, data):
         if response.time[-1] < study.duration * (1 - 1e-9):
             cut.append((v, float(response.time[-1])))
-        response_plot.time_response_plot(response, outputs=outputs, ax=row)
+        response_plot.time_response_plot(response, outputs=outputs, ax=row, flange=geometry)
+        for name, values in zip(response.output_labels, response.outputs):
+            past = (values < low) | (values > high)
+            if name.startswith("y_w") and name.count("_") == 1 and past.any():
+                beyond.append({"speed": v, "output": name, "time": float(response.time[
+                    np.argmax(past)]), "peak_mm": float(np.max(np.abs(values))) * 1e3})
         for axis in row:
             axis.set_title(f"{v:.4g} m/s, {results.speed_labels[v]}:\n"
                            f"{axis.get_title(loc='left')}", fontsize="small", loc="left")
@@ -410,6 +417,13 @@ def _time_responses(results):
         for name, values in zip(response.output_labels, response.outputs):
             frame[name] = values
         frames.append(frame)
+    flange = [line for axis in axes.ravel() for line in axis.lines if line.get_gid() == "flange"]
+    for axis in axes.ravel():  # one legend for the figure: the axes' titles need the room
+        if flange and axis.get_legend() is not None:
+            axis.get_legend().remove()
+    if flange:
+        figure.legend(handles=flange[:1], loc="outside lower center", fontsize="small",
+                      frameon=False)
     for axis in axes[-1]:
         axis.set_xlabel("time [s]")
     figure.suptitle(f"From rest on a random {study.track} track (seed {study.track_seed})",
@@ -420,7 +434,10 @@ def _time_responses(results):
     return _Section("time", title, [
         _Text("time", {"duration": study.duration, "track": study.track,
                        "seed": study.track_seed, "cut": cut, "limit": study.growth_limit,
-                       **no_critical}),
+                       "flange": {"low_mm": low * 1e3, "high_mm": high * 1e3,
+                                  "known": geometry is not None,
+                                  "typical_mm": response_plot.TYPICAL_FLANGE_CLEARANCE * 1e3},
+                       "beyond": beyond, **no_critical}),
         _Figure("time_responses", "Time responses at " + ", ".join(
             f"{v:.4g} m/s ({results.speed_labels[v]})" for v in speeds) + ".", figure,
                 ("time_responses",)),

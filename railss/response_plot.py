@@ -16,7 +16,7 @@ from .response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS, frequency_response, sim
 from .stability import critical_speed
 from .track import periodic_profile
 
-__all__ = ["track_bode_plot", "bode_gain_phase", "wrapped_phase", "time_response_plot", "seed_time_plot", "seed_critical_plot",
+__all__ = ["track_bode_plot", "bode_gain_phase", "wrapped_phase", "flange_clearance", "time_response_plot", "seed_time_plot", "seed_critical_plot",
            "describe_output", "output_unit",
            # the default outputs of track_bode_plot, defined in railss.response since issue 15
            "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
@@ -264,7 +264,42 @@ def _wavelength_axis(axis, v, offset):
     return secondary
 
 
-def time_response_plot(response, outputs=None, ax=None, label=None):
+#: A typical flange clearance [m] (wheelset lateral displacement to flange contact) where no
+#: wheel/rail pair gives it: a standard wheel in gauge on standard track has 6-10 mm.
+TYPICAL_FLANGE_CLEARANCE = 7e-3
+
+
+def flange_clearance(geometry=None):
+    """``(low, high, source)``: the wheelset lateral displacements [m] at which flange contact
+    begins, and where they come from.
+
+    Parameters
+    ----------
+    geometry : ContactGeometry or (float, float), optional
+        The contact geometry of the vehicle's wheel/rail pair (:func:`railss.contact_geometry`:
+        its ``y_flange``), or the two displacements [m]; by default
+        :data:`TYPICAL_FLANGE_CLEARANCE` either side, labelled as such.
+
+    Returns
+    -------
+    (float, float, str)
+        ``low`` < 0 < ``high`` [m]; ``source`` the words for a legend.
+    """
+    if geometry is None:
+        mm = TYPICAL_FLANGE_CLEARANCE * 1e3
+        return (-TYPICAL_FLANGE_CLEARANCE, TYPICAL_FLANGE_CLEARANCE,
+                f"typical flange clearance \u00b1{mm:g} mm (assumed: no wheel/rail pair)")
+    low, high = getattr(geometry, "y_flange", geometry)
+    return (float(low), float(high),
+            f"flange contact at {low * 1e3:.1f} / {high * 1e3:.1f} mm (wheel/rail pair)")
+
+
+def _is_wheelset_displacement(name):
+    coordinate, body, order = _split(name)
+    return coordinate == "y" and body.startswith("w") and not order
+
+
+def time_response_plot(response, outputs=None, ax=None, label=None, flange=None):
     """Plot outputs of :func:`railss.simulate` against time, one axis per output.
 
     Parameters
@@ -277,6 +312,11 @@ def time_response_plot(response, outputs=None, ax=None, label=None):
         One per output.
     label : str or list of str, optional
         Legend entries; default each response's system name (vehicle @ speed).
+    flange : ContactGeometry or (float, float) or False, optional
+        On the axes of a wheelset's lateral displacement, the flange clearance as two dashed
+        lines (gid ``"flange"``): from the wheel/rail pair's contact geometry (or the two
+        displacements [m]), by default :data:`TYPICAL_FLANGE_CLEARANCE` labelled as typical
+        (:func:`flange_clearance`); False: none. Beyond it the linear model does not hold.
 
     Returns
     -------
@@ -296,6 +336,15 @@ def time_response_plot(response, outputs=None, ax=None, label=None):
         axis.set_ylabel(f"{name} [{output_unit(name)}]")
         axis.set_title(describe_output(name), fontsize="medium", loc="left")
         axis.grid(True, alpha=0.3)
+        if flange is not False and _is_wheelset_displacement(name):
+            low, high, words = flange_clearance(None if flange is None else flange)
+            for k, y in enumerate((low, high)):
+                line = axis.axhline(y, color="crimson", linestyle="--", linewidth=1.0,
+                                    label=words if k == 0 else None)
+                line.set_gid("flange")
+            axis.legend(handles=[line for line in axis.lines if line.get_gid() == "flange"][:1],
+                        fontsize="x-small", loc="lower right", bbox_to_anchor=(1.0, 1.0),
+                        frameon=False, borderaxespad=0.1)
     ax[-1, 0].set_xlabel("time [s]")
     if len(responses) > 1 or label is not None:
         ax[0, 0].legend(fontsize="small")

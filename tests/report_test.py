@@ -10,6 +10,7 @@ seed through the command line, is built once for the module (``full``).
 import base64
 import dataclasses
 import hashlib
+import html
 import json
 import re
 import shlex
@@ -635,3 +636,33 @@ def test_mode_tables_print_zero_for_rounding_noise(tmp_path, monkeypatch):
     assert ">-0.5 + 19.6j<" in table and ">0.0255<" in table  # the others as they are
     saved = pd.read_csv(folder / "data" / "modes_61p25mps.csv")  # v = 61.25 m/s
     assert saved["damping_ratio"][0] == 4.4e-17
+
+
+def test_time_responses_draw_the_flange_clearance_and_say_where_it_is_exceeded(
+        tmp_path, monkeypatch):
+    """Issue 16, item 18: the wheelset's lateral displacement is drawn with the flange
+    clearance (a typical 7 mm, so labelled, where the vehicle names no wheel/rail pair), and
+    the text names the speeds where the linear response goes beyond it."""
+    kept = {}
+
+    def keep(item, folder):
+        kept[item.name] = item.figure
+        return quick_save(item, folder)
+
+    monkeypatch.setattr(report_html, "save_figure", keep)
+    only(monkeypatch, "time")
+    results = canned()
+    page = write(results, tmp_path / "r").read_text(encoding="utf-8")
+    figure = kept["time_responses"]
+    for axis in figure.axes:
+        flange = sorted(line.get_ydata()[0] for line in axis.lines if line.get_gid() == "flange")
+        if axis.get_ylabel().startswith("y_w1 "):
+            assert flange == pytest.approx([-7e-3, 7e-3])
+        else:
+            assert flange == [], axis.get_ylabel()
+    (legend,) = figure.legends
+    assert "typical flange clearance" in legend.get_texts()[0].get_text()
+    text = html.unescape(re.sub(r"\s+", " ", re.sub(r"<[^>]+>", "", page)))
+    assert "typical flange clearance of \u00b17 mm, assumed" in text
+    for v in results.time_speeds:  # the canned y_w1 is sin(v t) [m]: beyond 7 mm everywhere
+        assert f"{v:.4g} m/s (y_w1 from" in text, v

@@ -166,3 +166,27 @@ def test_bode_phase_is_wrapped_gain_readable_and_every_speed_has_its_wavelength_
     ok = np.isfinite(drawn)
     np.testing.assert_allclose(np.cos(np.radians(drawn[ok])), np.cos(np.radians(unwrapped[ok])),
                                atol=1e-9)
+
+
+def test_time_response_plot_draws_the_flange_clearance_on_wheelset_displacements():
+    """Issue 16, item 18: the pair's flange clearance where it is known, else a typical one
+    labelled as such; only on a wheelset's lateral displacement."""
+    import types
+
+    import control
+    time = np.linspace(0.0, 1.0, 11)
+    data = control.TimeResponseData(time, np.vstack([0.01 * np.sin(time), 0.002 * time,
+                                                     np.cos(time)]),
+                                    output_labels=["y_w1", "psi_w1", "y_w1_ddot"],
+                                    issiso=False, sysname="seed")
+    pair = types.SimpleNamespace(y_flange=(-6.5e-3, 7.25e-3))  # a ContactGeometry's field
+    for flange, expected, words in ((pair, [-6.5e-3, 7.25e-3], "wheel/rail pair"),
+                                    ((-5e-3, 5e-3), [-5e-3, 5e-3], "wheel/rail pair"),
+                                    (None, [-7e-3, 7e-3], "typical flange clearance")):
+        fig = response_plot.time_response_plot(data, flange=flange)
+        drawn = [sorted(line.get_ydata()[0] for line in axis.lines if line.get_gid() == "flange")
+                 for axis in fig.axes]
+        assert drawn[0] == pytest.approx(expected) and drawn[1:] == [[], []]
+        assert words in fig.axes[0].get_legend().get_texts()[0].get_text()
+    fig = response_plot.time_response_plot(data, flange=False)
+    assert not [line for line in fig.axes[0].lines if line.get_gid() == "flange"]
