@@ -238,8 +238,9 @@ def _pole_locus(results):
     speeds = results.study.speeds
     return _Section("locus", "Root locus versus speed", [
         _Text("locus", {"v_min": speeds[0], "v_max": speeds[-1], "n": len(speeds)}),
-        _Figure("pole_locus", "Poles versus speed, coloured by speed; the star marks the "
-                "crossing into the right half-plane.",
+        _Figure("pole_locus", "Poles versus speed, one colour per mode (named in the "
+                "legend); the star marks the critical speed, the first crossing into the "
+                "right half-plane.",
                 stability_plot.pole_locus_plot(results.locus), ("pole_locus",)),
         _Data("pole_locus", results.locus.to_pandas())])
 
@@ -248,7 +249,8 @@ def _damping(results):
     return _Section("damping", "Damping ratio versus speed, per mode", [
         _Text("damping"),
         _Figure("damping", "Damping ratio (top) and damped frequency (bottom) of each mode "
-                "versus speed.", stability_plot.damping_plot(results.locus), ("pole_locus",))])
+                "versus speed; a sharp bend is where the frequencies of two modes meet and "
+                "the modes couple (a finer speed grid draws the same bend).", stability_plot.damping_plot(results.locus), ("pole_locus",))])
 
 
 def _speed_name(v):
@@ -262,18 +264,47 @@ def _frame(result):
     return result.to_pandas() if hasattr(result, "to_pandas") else result
 
 
+#: A real part below this fraction of the largest |pole| of a table is zero to the
+#: eigensolver's accuracy (its error is a few machine epsilons of the matrix's norm, which
+#: the largest |pole| bounds from below).
+SOLVER_RTOL = 1e-10
+
+
+def zero_to_solver_accuracy(poles, damping, scale=None):
+    """The poles and damping ratios of one speed's modes, with real parts and damping ratios
+    that are zero to the eigensolver's accuracy (``|Re s| <= SOLVER_RTOL * scale``, ``scale``
+    [1/s] by default the largest ``|s|`` given: give the whole spectrum's when showing a
+    part of it) set to
+    exactly 0 (``+0.0``): at a crossing of the imaginary axis the solver gives rounding noise
+    such as a damping ratio of 4.4e-17, which a table should print as 0.
+
+    Returns ``(poles, damping)`` as new arrays (complex [1/s], [-]); only for display, the
+    data files keep the solver's numbers.
+    """
+    poles = np.asarray(poles, dtype=complex)
+    damping = np.asarray(damping, dtype=float)
+    if scale is None:
+        scale = np.abs(poles).max() if poles.size else 0.0
+    noise = np.abs(poles.real) <= SOLVER_RTOL * scale
+    return (np.where(noise, 0.0 + 1j * poles.imag, poles),
+            np.where(noise, 0.0, damping))
+
+
 def _mode_tables(results):
     shown = defaults["report.n_modes_shown"]
     parts = [_Text("modes", {"shown": shown, **_no_critical(results)})]
     for v in results.mode_speeds:
         table = _frame(results.modes[v])
         least = table.nsmallest(shown, "damping_ratio")
+        poles, damping = zero_to_solver_accuracy(
+            least["pole"].to_numpy(complex), least["damping_ratio"].to_numpy(float),
+            scale=np.abs(table["pole"].to_numpy(complex)).max())
         view = pd.DataFrame({
             "mode": least["label"], "damped frequency [Hz]": least["damped_frequency_hz"],
             "natural frequency [Hz]": least["frequency_hz"],
-            "damping ratio [-]": least["damping_ratio"],
+            "damping ratio [-]": damping,
             "pole [1/s]": [f"{p.real:.4g} {'+' if p.imag >= 0 else '-'} {abs(p.imag):.4g}j"
-                           for p in least["pole"]]})
+                           for p in poles]})
         parts += [_Text("speed_heading", {"speed": v, "label": results.speed_labels[v]}),
                   _Table(f"modes_{_speed_name(v)}", f"The {shown} least damped of "
                          f"{len(table)} modes at {v:.4g} m/s", table, view)]
@@ -347,7 +378,10 @@ def _bode(results):
         name = f"bode_{body}"
         figure = response_plot.track_bode_plot(responses, speeds, outputs=outputs)
         parts += [_Figure(name, f"Bode plot of the {body} response to track alignment "
-                                f"({', '.join(outputs)}) at {', '.join(listed)} m/s.", figure,
+                                f"({', '.join(outputs)}) at {', '.join(listed)} m/s; the "
+                                "phase wrapped into +-180 degrees (the data file has it "
+                                f"unwrapped), the gain over the {response_plot.GAIN_DECADES}"
+                                " decades below its highest.", figure,
                           (name,)),
                   _Data(name, pd.concat(rows, ignore_index=True))]
     unstable = [f"{v:g}" for v in speeds if not results.is_stable(v)]
@@ -363,11 +397,18 @@ def _time_responses(results):
     figure, axes = plt.subplots(len(speeds), len(outputs), squeeze=False, sharex=True,
                                 figsize=(3.6 * len(outputs) + 1, 2.1 * len(speeds) + 0.8),
                                 layout="constrained")
-    frames, cut = [], []
+    frames, cut, beyond = [], [], []
+    geometry = results.contact_geometry
+    low, high, _ = response_plot.flange_clearance(geometry)
     for row, v, response in zip(axes, speeds, data):
         if response.time[-1] < study.duration * (1 - 1e-9):
             cut.append((v, float(response.time[-1])))
-        response_plot.time_response_plot(response, outputs=outputs, ax=row)
+        response_plot.time_response_plot(response, outputs=outputs, ax=row, flange=geometry)
+        for name, values in zip(response.output_labels, response.outputs):
+            past = (values < low) | (values > high)
+            if name.startswith("y_w") and name.count("_") == 1 and past.any():
+                beyond.append({"speed": v, "output": name, "time": float(response.time[
+                    np.argmax(past)]), "peak_mm": float(np.max(np.abs(values))) * 1e3})
         for axis in row:
             axis.set_title(f"{v:.4g} m/s, {results.speed_labels[v]}:\n"
                            f"{axis.get_title(loc='left')}", fontsize="small", loc="left")
@@ -376,6 +417,13 @@ def _time_responses(results):
         for name, values in zip(response.output_labels, response.outputs):
             frame[name] = values
         frames.append(frame)
+    flange = [line for axis in axes.ravel() for line in axis.lines if line.get_gid() == "flange"]
+    for axis in axes.ravel():  # one legend for the figure: the axes' titles need the room
+        if flange and axis.get_legend() is not None:
+            axis.get_legend().remove()
+    if flange:
+        figure.legend(handles=flange[:1], loc="outside lower center", fontsize="small",
+                      frameon=False)
     for axis in axes[-1]:
         axis.set_xlabel("time [s]")
     figure.suptitle(f"From rest on a random {study.track} track (seed {study.track_seed})",
@@ -386,7 +434,10 @@ def _time_responses(results):
     return _Section("time", title, [
         _Text("time", {"duration": study.duration, "track": study.track,
                        "seed": study.track_seed, "cut": cut, "limit": study.growth_limit,
-                       **no_critical}),
+                       "flange": {"low_mm": low * 1e3, "high_mm": high * 1e3,
+                                  "known": geometry is not None,
+                                  "typical_mm": response_plot.TYPICAL_FLANGE_CLEARANCE * 1e3},
+                       "beyond": beyond, **no_critical}),
         _Figure("time_responses", "Time responses at " + ", ".join(
             f"{v:.4g} m/s ({results.speed_labels[v]})" for v in speeds) + ".", figure,
                 ("time_responses",)),

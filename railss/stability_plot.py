@@ -71,30 +71,110 @@ def _mode_colours(labels):
     return colours
 
 
-def _crossing_markers(ax, critical):
-    """Mark every crossing of the critical-speed result on the imaginary axis; the first
-    crossing into Re s > 0 (the critical speed) starred and annotated, the others in the legend.
+def _branch_styles(locus):
+    """``(colour, linestyle)`` of every branch of a locus, the same in every plot of it.
+
+    One colour per mode label (:func:`_mode_colours`, the least damped first); a second or third branch of the same
+    label (in the same half-plane: a pole and its conjugate look alike) gets a colour of its
+    own and a dashed or dotted line, so that no two branches look alike.
+    """
+    keys, seen, least = [], {}, {}
+    for branch, label, damping in zip(locus.poles.T, locus.labels, locus.damping_ratio.T):
+        half = label, bool(np.mean(branch.imag) >= 0)
+        seen[half] = seen.get(half, -1) + 1
+        keys.append((label, seen[half]))
+        least[keys[-1]] = min(least.get(keys[-1], np.inf), float(np.nanmin(damping)))
+    # The strong colours first to the least damped branches: those a reader looks for.
+    colours = _mode_colours(sorted(least, key=lambda key: (least[key], keys.index(key))))
+    return [(colours[key], ["-", "--", ":", "-."][key[1] % 4]) for key in keys]
+
+
+_MOVES = 0.01  # a branch whose part in view spans less than this (axes fraction) is a dot
+_COVERED = 0.004  # a branch within this (axes fraction) of another everywhere is under it
+_ON_AXIS = 0.05  # a real pole's branch, drawn on the real axis, shows if it spans this
+
+
+def _to_axes(points, xlim, ylim):
+    """Complex poles as (n, 2) axes-fraction coordinates of a view."""
+    return np.column_stack([(points.real - xlim[0]) / (xlim[1] - xlim[0]),
+                            (points.imag - ylim[0]) / (ylim[1] - ylim[0])])
+
+
+def _distance_to_path(points, path):
+    """Distance of each of ``points`` (n, 2) to the polyline ``path`` (m, 2)."""
+    a, b = path[:-1], path[1:]
+    if len(a) == 0:
+        return np.linalg.norm(points - path[0], axis=1)
+    ab = b - a
+    length = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    t = np.clip(np.einsum("pij,ij->pi", points[:, None, :] - a[None], ab) / length, 0, 1)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1)
+
+
+def branches_in_view(locus, xlim, ylim):
+    """The branches a reader can see in a view of the locus: ``{branch: under}``.
+
+    A branch is in view when its part inside the limits (upper half-plane) is a line, not a
+    dot (it spans at least ``_MOVES`` of the axes; a real pole's, on the real axis and its
+    line, ``_ON_AXIS``); ``under`` is True for a branch that lies
+    everywhere within ``_COVERED`` of another one in view (the two coincide): it is drawn
+    wider, beneath it, so that both show.
+    """
+    shown = {}
+    for b, branch in enumerate(locus.poles.T):
+        inside = ((branch.real >= xlim[0]) & (branch.real <= xlim[1])
+                  & (branch.imag >= max(ylim[0], 0.0)) & (branch.imag <= ylim[1]))
+        if not inside.any():
+            continue
+        points = _to_axes(branch[inside], xlim, ylim)
+        on_axis = np.all(np.abs(branch[inside].imag) / (ylim[1] - ylim[0]) < _COVERED)
+        if np.ptp(points, axis=0).max() >= (_ON_AXIS if on_axis else _MOVES):
+            shown[b] = points
+    under = {}
+    for b, points in shown.items():
+        under[b] = any(not under.get(other, False) and other != b
+                       and _distance_to_path(points, shown[other]).max() < _COVERED
+                       for other in shown if other not in under or other < b)
+    return under
+
+
+def _crossing_markers(ax, critical, xlim, ylim):
+    """Mark every crossing of the critical-speed result on the imaginary axis, each with its
+    own marker and note: the critical speed (the first crossing into Re s > 0) a star, the
+    others numbered triangles (up: into Re s > 0 as the speed rises, down: out of it). The
+    markers are made small enough not to cover one another where crossings lie close.
     """
     table = getattr(critical, "crossings", None)
     table = None if table is None else table.to_pandas()
     rows = [] if table is None else list(table[table.frequency > 0].itertuples())
-    for row in rows:
-        if critical.status == "critical" and row.speed == critical.speed:
-            continue
+    rows.sort(key=lambda row: row.frequency)
+    omegas = np.array([2 * np.pi * row.frequency for row in rows])
+    height = ax.get_position().height * ax.figure.get_figheight() * 72  # axes height [pt]
+    at = (omegas - ylim[0]) / (ylim[1] - ylim[0]) * height  # [pt] from the bottom
+    gaps = np.diff(at)
+    size = float(np.clip(0.9 * gaps.min(), 6.0, 13.0)) if len(gaps) else 13.0
+    placed = -np.inf
+    for k, (row, omega, y) in enumerate(zip(rows, omegas, at)):
+        first = critical.status == "critical" and row.speed == critical.speed
         into = row.direction > 0
-        ax.plot(0.0, 2 * np.pi * row.frequency, "^" if into else "v", color="crimson" if into
-                else "seagreen", markersize=9, markeredgecolor="k", zorder=5,
-                label=f"{'into' if into else 'out of'} Re s > 0 at {row.speed:.1f} m/s, "
-                      f"{row.frequency:.2f} Hz")
-    if critical.status == "critical":
-        omega = 2 * np.pi * critical.frequency
-        ax.plot(0.0, omega, "*", color="crimson", markersize=15, markeredgecolor="k",
-                zorder=6, label="critical speed: first crossing into Re s > 0")
-        ax.annotate(f"critical speed {_speed_text(critical.speed)}\n{critical.frequency:.2f} Hz,"
-                    f" {critical.mode}", (0.0, omega), xytext=(-12, 24),
-                    textcoords="offset points", ha="right", fontsize=9,
-                    bbox=dict(boxstyle="round", facecolor="white", alpha=0.9),
-                    arrowprops=dict(arrowstyle="->", color="crimson"))
+        colour = "crimson" if into else "seagreen"
+        face = "gold" if first else colour
+        what = ("critical speed: first crossing into Re s > 0" if first else
+                f"{'into' if into else 'out of'} Re s > 0")
+        line, = ax.plot(0.0, omega, "*" if first else ("^" if into else "v"), color=face,
+                        markersize=size, markeredgecolor="k", markeredgewidth=0.6,
+                        zorder=6 if first else 5, linestyle="", label=f"{k + 1}: {what}")
+        line.set_gid("crossing")
+        text = (f"{k + 1}: {_speed_text(row.speed)}, {row.frequency:.2f} Hz"
+                + (f"\ncritical speed, {critical.mode}" if first else
+                   f"\n{what}, {row.mode}" if getattr(row, "mode", None) else f"\n{what}"))
+        placed = max(y + 14.0, placed + 34.0)  # two lines of 8 pt text, one above the other
+        ax.annotate(text, (0.0, omega), xytext=(-14, placed - y), textcoords="offset points",
+                    ha="right", va="bottom", fontsize=8,
+                    bbox=dict(boxstyle="round", facecolor="white", alpha=0.9,
+                              edgecolor=colour),
+                    arrowprops=dict(arrowstyle="->", color=colour))
 
 
 def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="viridis"):
@@ -111,14 +191,18 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
         around the poles with damping ratio below 0.5.
     color : {"mode", "speed"}
         ``"mode"``: one colour per mode label (a branch is one physical mode: it is followed by
-        its eigenvector), the legend naming those in view, a cross at the lowest speed and a
-        dot at the highest; ``"speed"``: every branch coloured by speed, with a colour bar.
+        its eigenvector; a second branch of the same label in a shade of it, dashed), the
+        legend naming the branches in view (those that are more than a dot there), a cross at
+        the lowest speed and a dot at the highest; ``"speed"``: every branch coloured by speed,
+        with a colour bar.
     cmap : str
         Colour map of the speed (``color="speed"``).
 
     Returns
     -------
     matplotlib.figure.Figure
+        Each crossing is a marker line of gid ``"crossing"``, numbered in its legend entry
+        and its note.
     """
     if color not in ("mode", "speed"):
         raise ValueError(f"color must be 'mode' or 'speed', got {color!r}")
@@ -128,21 +212,20 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
     xlim, ylim = xlim or default_x, ylim or default_y
     norm = Normalize(speeds[0], speeds[-1])
     middle = 0.5 * (speeds[1:] + speeds[:-1])
-    colours = _mode_colours(locus.labels)
-    named = set()
-    for branch, label in zip(locus.poles.T, locus.labels):
+    styles = _branch_styles(locus)
+    in_view = branches_in_view(locus, xlim, ylim)
+    for b, (branch, label) in enumerate(zip(locus.poles.T, locus.labels)):
         points = np.column_stack([branch.real, branch.imag])
         segments = np.stack([points[:-1], points[1:]], axis=1)
         if color == "speed":
             lines = LineCollection(segments, cmap=cmap, norm=norm, linewidth=1.6)
             lines.set_array(middle)
         else:
-            inside = ((branch.real >= xlim[0]) & (branch.real <= xlim[1])
-                      & (branch.imag >= max(ylim[0], 0.0)) & (branch.imag <= ylim[1]))
-            show = inside.any() and label not in named
-            named |= {label} if show else set()
-            lines = LineCollection(segments, colors=[colours[label]], linewidth=1.8,
-                                   label=label if show else None)
+            under = in_view.get(b, False)
+            colour, style = styles[b]
+            lines = LineCollection(segments, colors=[colour], linewidth=4.5 if under else 1.8,
+                                   linestyles=style, zorder=1.5 if under else 2,
+                                   label=f"branch {b}: {label}" if b in in_view else None)
         ax.add_collection(lines)
     ax.plot(locus.poles[0].real, locus.poles[0].imag, "x", color="0.3", markersize=5,
             label=f"poles at {speeds[0]:g} m/s")
@@ -156,9 +239,9 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
         bar.set_label("speed [m/s]")
         extra = bar.ax.secondary_yaxis("left", functions=(lambda v: v * KMH, lambda k: k / KMH))
         extra.set_ylabel("speed [km/h]")
-    _crossing_markers(ax, locus.critical)
     ax.set_xlim(xlim)
     ax.set_ylim(ylim)
+    _crossing_markers(ax, locus.critical, xlim, ylim)
     ax.set_xlabel("real part Re s [1/s]")
     ax.set_ylabel("imaginary part Im s [rad/s]")
     ax.set_title(f"{locus.vehicle}: poles versus speed, {speeds[0]:g}-{speeds[-1]:g} m/s")
@@ -166,7 +249,7 @@ def pole_locus_plot(locus, ax=None, xlim=None, ylim=None, color="mode", cmap="vi
         ax.legend(loc="lower left", fontsize=9)
     else:
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
-                  title="mode (colour) and crossings", title_fontsize=8)
+                  title="branches in view: mode label; crossings", title_fontsize=8)
     ax.grid(True, alpha=0.3)
     return fig
 
@@ -252,8 +335,12 @@ def pole_map_plot(modes, v=None, ax=None, labels=3, **kwargs):
 def damping_plot(locus, ax=None, max_damping=0.5):
     """Damping ratio and frequency of each mode versus speed, one line per branch.
 
-    Colours are the mode labels' (as in :func:`pole_locus_plot`); a second branch with the same
-    label is dashed.
+    Colours and line styles are the branches' in :func:`pole_locus_plot` (the mode label's
+    colour; a second branch of the same label a shade of it, dashed). A branch that lies on
+    another one all along (in both axes) is drawn wider, beneath it, so that both show.
+    Sharp bends where the frequencies of two modes meet (e.g. the kinematic frequency of
+    hunting, rising with speed, passing a carbody mode's at 5-15 m/s) are the modes
+    coupling there, not the speed grid: a finer grid draws the same bends.
 
     Parameters
     ----------
@@ -277,17 +364,27 @@ def damping_plot(locus, ax=None, max_damping=0.5):
     show = [b for b in range(locus.poles.shape[1])
             if np.mean(locus.poles[:, b].imag) > 0 and damping[:, b].min() < max_damping]
     handles = []
-    colours = _mode_colours(locus.labels)  # the same colours as pole_locus_plot's
-    seen = {}
+    styles = _branch_styles(locus)  # the same as pole_locus_plot's
+    low = max(damping[:, show].min() * 1.1, -1.0) if show else -0.1
+    span_d = max_damping - low
+    span_f = max(float(np.nanmax(frequency[:, show])), 1e-9) if show else 1.0
+    under = set()
+    for b in show:  # lies on another shown branch (not itself beneath one) everywhere
+        if any(other != b and other not in under
+               and np.nanmax(np.abs(damping[:, b] - damping[:, other])) < _COVERED * span_d
+               and np.nanmax(np.abs(frequency[:, b] - frequency[:, other])) < _COVERED * span_f
+               for other in show):
+            under.add(b)
     for b in show:
         label = locus.labels[b]
-        seen[label] = seen.get(label, -1) + 1  # a second branch of the same kind: dashed
+        colour, style = styles[b]
+        width, order = (4.5, 1.5) if b in under else (1.6, 2)
         oscillating = np.where(locus.poles[:, b].imag > 0, 1.0, np.nan)
-        line, = top.plot(locus.speeds, damping[:, b] * oscillating, color=colours[label],
-                         linestyle=["-", "--", ":"][seen[label] % 3],
+        line, = top.plot(locus.speeds, damping[:, b] * oscillating, color=colour,
+                         linestyle=style, linewidth=width, zorder=order,
                          label=f"branch {b}: {label}")
-        bottom.plot(locus.speeds, frequency[:, b] * oscillating, color=line.get_color(),
-                    linestyle=line.get_linestyle())
+        bottom.plot(locus.speeds, frequency[:, b] * oscillating, color=colour,
+                    linestyle=style, linewidth=width, zorder=order)
         handles.append(line)
     top.axhline(0.0, color="k", linewidth=0.8)
     critical = locus.critical
@@ -301,7 +398,7 @@ def damping_plot(locus, ax=None, max_damping=0.5):
     top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                title="branch: mode label", title_fontsize=8)
     top.set_ylabel("damping ratio [-]")
-    top.set_ylim(max(damping[:, show].min() * 1.1, -1.0) if show else -0.1, max_damping)
+    top.set_ylim(low, max_damping)
     bottom.set_ylabel("damped frequency [Hz]")
     bottom.set_xlabel("speed [m/s]")
     _kmh(top, "x")
@@ -459,6 +556,26 @@ def critical_speed_sweep_plot(sweep, ax=None):
     return fig
 
 
+def _two_sided_ticks(low, high, steps_per_tick=3):
+    """Round colour-bar ticks for data from ``low`` to ``high`` about zero, each side of zero
+    on its own scale: ``(ticks, levels)``, the levels ``steps_per_tick`` per tick interval
+    from a round value at or below ``low`` (at most 0) to one at or above ``high``."""
+    from matplotlib.ticker import MaxNLocator
+
+    low, high = min(low, -1e-6), max(high, 1e-6)
+    locator = MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10])
+    below = locator.tick_values(low, 0.0)
+    below = below[below <= 0]
+    below = below[np.searchsorted(below, low, side="right") - 1:]  # from the tick below low
+    above = locator.tick_values(0.0, high)
+    above = above[above >= 0]
+    above = above[:np.searchsorted(above, high, side="left") + 1]  # to the tick above high
+    ticks = np.unique(np.round(np.r_[below, above], 12))
+    levels = np.unique(np.concatenate([np.linspace(a, b, steps_per_tick + 1)
+                                       for a, b in zip(ticks[:-1], ticks[1:])]))
+    return ticks, levels
+
+
 def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
     """The stability map as a filled contour, with the stability boundary on it.
 
@@ -483,14 +600,12 @@ def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
         raise ValueError(f"quantity must be one of {tuple(names)}, got {quantity!r}")
     fig, ax = figure_and_axes(ax, (8.5, 6.0))
     data = getattr(smap, quantity)
-    # As many levels on the stable side as on the unstable one, whatever their ranges.
-    low = min(float(np.min(data)), -1e-6)
-    high = max(float(np.max(data)), 1e-6)
-    levels = np.r_[np.linspace(low, 0.0, 12, endpoint=False), np.linspace(0.0, high, 13)]
+    # Each side of zero its own scale (TwoSlopeNorm), with round ticks on each side.
+    ticks, levels = _two_sided_ticks(float(np.min(data)), float(np.max(data)))
     cmap = "RdBu" if quantity == "min_damping" else "RdBu_r"  # unstable is red
     filled = ax.contourf(smap.speeds, smap.values, data, levels=levels, cmap=cmap,
-                         norm=TwoSlopeNorm(0.0, low, high))
-    bar = fig.colorbar(filled, ax=ax)
+                         norm=TwoSlopeNorm(0.0, levels[0], levels[-1]))
+    bar = fig.colorbar(filled, ax=ax, ticks=ticks)
     bar.set_label(names[quantity])
     if np.any(smap.growth > 0) and np.any(smap.growth <= 0):
         ax.contour(smap.speeds, smap.values, smap.growth, levels=[0.0], colors="k",
@@ -504,7 +619,9 @@ def stability_map_plot(smap, ax=None, quantity="min_damping", sweep=None):
                 markersize=4)
         handles.append(Line2D([], [], marker="o", color="gold", markeredgecolor="k",
                               linestyle="", label="critical speed (refined)"))
-    ax.legend(handles=handles, loc="upper right", fontsize=9)
+    # Below the axes: inside, any corner would cover part of the map.
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=2,
+              fontsize=9, frameon=False)
     ax.set_xlabel("speed [m/s]")
     ax.set_ylabel(f"{smap.description} {smap.parameter} [{smap.unit}]".strip())
     _kmh(ax, "x")

@@ -8,7 +8,9 @@ seed through the command line, is built once for the module (``full``).
 """
 
 import base64
+import dataclasses
 import hashlib
+import html
 import json
 import re
 import shlex
@@ -579,3 +581,88 @@ def test_progress_on_stderr_only_when_asked_or_a_terminal(tmp_path, monkeypatch,
                   sensitivity_parameters=["gamma"], bode_hz=(1.0, 2.0, 3), progress=True)
     err = capsys.readouterr().err
     assert "railss study" in err and "railss report" in err
+
+
+def figure_colours_by(fig):
+    """What the root locus colours its branches by: "mode" when every branch is one colour
+    and the colour follows the mode label, "speed" when a branch's colour varies."""
+    from matplotlib.collections import LineCollection
+    ax = fig.axes[0]
+    branches = [c for c in ax.collections if isinstance(c, LineCollection)]
+    colours = [np.unique(np.round(c.get_colors(), 6), axis=0) for c in branches]
+    if any(len(c) > 1 or c.size == 0 for c in colours):
+        return "speed"
+    return "mode"
+
+
+def test_the_locus_caption_and_help_say_how_the_figure_colours(tmp_path, monkeypatch, capsys):
+    """Issue 16, item 2: the figure colours its branches by mode; the words must say so."""
+    kept = {}
+
+    def keep(item, folder):
+        kept[item.name] = (item.caption, figure_colours_by(item.figure))
+        return quick_save(item, folder)
+
+    monkeypatch.setattr(report_html, "save_figure", keep)
+    only(monkeypatch, "locus")
+    write(canned(), tmp_path / "r")
+    caption, colours = kept["pole_locus"]
+    assert colours == "mode"
+    assert "by speed" not in caption and "colour per mode" in caption
+    with pytest.raises(SystemExit):
+        railss.cli.main(["locus", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert "by speed" not in help_text and "colour per mode" in help_text
+
+
+def test_mode_tables_print_zero_for_rounding_noise(tmp_path, monkeypatch):
+    """Issue 16, item 16: at the critical speed the solver gives a damping ratio of 4.4e-17
+    and a real part of -8.9e-16; the table prints 0 there, the data file keeps the numbers."""
+    results = canned()
+    v = results.critical_speed.speed
+    noisy = ModeTable(pd.DataFrame({
+        "pole": [-8.9e-16 + 20.06j, -0.5 + 19.6j, -300 + 0j],
+        "label": ["bogie hunting, in phase", "wheelset hunting", "creep"],
+        "frequency_hz": [3.19, 3.12, 47.7], "damped_frequency_hz": [3.19, 3.12, 0.0],
+        "damping_ratio": [4.4e-17, 0.0255, 1.0]}), vehicle="seed", speed=v)
+    results = dataclasses.replace(results, modes={**results.modes, v: noisy})
+    only(monkeypatch, "modes")
+    folder = tmp_path / "r"
+    page = write(results, folder).read_text(encoding="utf-8")
+    table = page[page.index(f"modes at {v:.4g} m/s"):]
+    table = table[:table.index("</table>")]
+    assert "e-17" not in table and "e-16" not in table
+    assert re.search(r">0 \+ 20\.06j<", table) and re.search(r">0<", table)
+    assert ">-0.5 + 19.6j<" in table and ">0.0255<" in table  # the others as they are
+    saved = pd.read_csv(folder / "data" / "modes_61p25mps.csv")  # v = 61.25 m/s
+    assert saved["damping_ratio"][0] == 4.4e-17
+
+
+def test_time_responses_draw_the_flange_clearance_and_say_where_it_is_exceeded(
+        tmp_path, monkeypatch):
+    """Issue 16, item 18: the wheelset's lateral displacement is drawn with the flange
+    clearance (a typical 7 mm, so labelled, where the vehicle names no wheel/rail pair), and
+    the text names the speeds where the linear response goes beyond it."""
+    kept = {}
+
+    def keep(item, folder):
+        kept[item.name] = item.figure
+        return quick_save(item, folder)
+
+    monkeypatch.setattr(report_html, "save_figure", keep)
+    only(monkeypatch, "time")
+    results = canned()
+    page = write(results, tmp_path / "r").read_text(encoding="utf-8")
+    figure = kept["time_responses"]
+    for axis in figure.axes:
+        flange = sorted(line.get_ydata()[0] for line in axis.lines if line.get_gid() == "flange")
+        if axis.get_ylabel().startswith("y_w1 "):
+            assert flange == pytest.approx([-7e-3, 7e-3])
+        else:
+            assert flange == [], axis.get_ylabel()
+    (legend,) = figure.legends
+    assert "typical flange clearance" in legend.get_texts()[0].get_text()
+    text = html.unescape(re.sub(r"\s+", " ", re.sub(r"<[^>]+>", "", page)))
+    assert "typical flange clearance of \u00b17 mm, assumed" in text
+    for v in results.time_speeds:  # the canned y_w1 is sin(v t) [m]: beyond 7 mm everywhere
+        assert f"{v:.4g} m/s (y_w1 from" in text, v
