@@ -14,16 +14,19 @@ import shlex
 import sys
 import warnings
 
-import numpy as np
-
-from . import __version__, _files, _validate
+# Only what parsing the command line needs: numpy, python-control, matplotlib and the
+# analysis are imported by the command that uses them, so ``railss --help`` and
+# ``railss --version`` answer at once (issue 16; tests/cli_test.py checks the modules).
+from . import __version__, _files
 from .config import defaults
-from .stability import critical_speed, critical_speed_sweep, modes, pole_locus
-from .study import conicity_grid, speed_grid
-from .vehicle import VehicleError
-from .vehicle_file import load_vehicle
 
 __all__ = ["main"]
+
+
+def load_vehicle(name_or_path):
+    """:func:`railss.load_vehicle`, imported when a command first needs a vehicle."""
+    from .vehicle_file import load_vehicle
+    return load_vehicle(name_or_path)
 
 
 def _add_vehicle(parser):
@@ -48,6 +51,7 @@ def _critical_speed_text(vehicle, result):
 
 
 def _cmd_critical_speed(args):
+    from .stability import critical_speed
     vehicle = load_vehicle(args.vehicle)
     result = critical_speed(vehicle, v_min=args.v_min, v_max=args.v_max, tol=args.tol,
                             method=args.method)
@@ -60,6 +64,9 @@ def _cmd_critical_speed(args):
 
 def _values(text):
     """``start:stop:n`` (n values, ends included) or a comma-separated list of numbers."""
+    import numpy as np
+
+    from . import _validate
     try:
         if ":" in text:
             start, stop, count = text.split(":")
@@ -78,6 +85,9 @@ def _values(text):
 
 
 def _speeds(args):
+    import numpy as np
+
+    from . import _validate
     v_min, v_max = _validate.speed(args.v_min, "v_min"), _validate.speed(args.v_max, "v_max")
     _validate.check_size("the speeds", args.n_speeds, 8, items="speeds")
     return np.linspace(v_min, v_max, args.n_speeds)
@@ -88,6 +98,7 @@ def _save(figure, path):
 
 
 def _cmd_locus(args):
+    from .stability import pole_locus
     from .stability_plot import pole_locus_plot
     if args.n_speeds < 2 or not 0 < args.v_min < args.v_max:
         raise ValueError(f"need 0 < v_min < v_max and --n-speeds >= 2, got {args.v_min:g}, "
@@ -100,6 +111,7 @@ def _cmd_locus(args):
 
 
 def _cmd_sweep(args):
+    from .stability import critical_speed_sweep
     from .stability_plot import critical_speed_sweep_plot
     vehicle = load_vehicle(args.vehicle)
     sweep = critical_speed_sweep(vehicle, tuple(args.parameter.split("=")), args.values,
@@ -115,6 +127,7 @@ def _cmd_sweep(args):
 
 
 def _cmd_modes(args):
+    from .stability import modes
     result = modes(load_vehicle(args.vehicle), args.speed)
     table = result.to_pandas()
     if not args.all:
@@ -175,7 +188,9 @@ def _cmd_ride(args):
 
 
 def _cmd_report(args):
+    from . import _validate
     from .report_html import report
+    from .study import conicity_grid, speed_grid
     _validate.speed_range(args.v_min, args.v_max)
     page = report(args.vehicle, args.out, speeds=speed_grid(args.v_min, args.v_max),
                   conicities=conicity_grid(args.gamma_min, args.gamma_max),
@@ -190,6 +205,7 @@ def _cmd_report(args):
 # -- railss conicity (railss.contact; docs/contact.md) ----------------------------------------
 def _mm_range(text):
     """``start:stop:step`` in mm (ends included) or a comma-separated list of mm."""
+    import numpy as np
     try:
         if ":" in text:
             start, stop, step = (float(v) for v in text.split(":"))
@@ -269,7 +285,7 @@ def _add_conicity(commands):
                         f"{flange_back:g})")
     p.add_argument("--r0", type=float, default=r0, metavar="MM",
                    help=f"rolling radius at the taping line [mm] (default: {r0:g})")
-    p.add_argument("--amplitudes", type=_mm_range, default=_mm_range("1:8:0.5"),
+    p.add_argument("--amplitudes", type=_mm_range, default="1:8:0.5",
                    metavar="START:STOP:STEP|A,B,..",
                    help="wheelset lateral amplitudes [mm] (default: 1:8:0.5)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
@@ -356,7 +372,7 @@ def build_parser():
     p.add_argument("--parameter", "-p", default="gamma", metavar="NAME",
                    help="parameter name (default: gamma, the effective conicity)")
     values = defaults["cli.sweep_values"]
-    p.add_argument("--values", type=_values, default=_values(values),
+    p.add_argument("--values", type=_values, default=values,
                    metavar="START:STOP:N|A,B,..", help=f"values (default: {values})")
     p.add_argument("--out", "-o", metavar="FILE.csv", help="write the table here "
                                                            "(default: print it as CSV)")
@@ -492,7 +508,7 @@ def _one_line_warnings(command):
 
 
 #: Failures a message explains: exit 1, one line, no traceback.
-EXPECTED = (VehicleError, ValueError, OSError)  # a ReportError is a ValueError too
+EXPECTED = (ValueError, OSError)  # a VehicleError and a ReportError are ValueErrors too
 
 
 def main(argv=None):
@@ -545,6 +561,7 @@ def _check_outputs(args):
 @contextlib.contextmanager
 def _memory_limit(size):
     """``--max-memory``: RAILSS_MAX_MEMORY for the duration of the command."""
+    from . import _validate
     before = os.environ.get("RAILSS_MAX_MEMORY")
     os.environ["RAILSS_MAX_MEMORY"] = size
     try:

@@ -91,6 +91,35 @@ def test_help_lists_the_commands():
     assert done.returncode == 0 and "critical-speed" in done.stdout
 
 
+HEAVY = ("numpy", "scipy", "pandas", "control", "matplotlib")
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["sweep", "--help"],
+                                  ["conicity", "--help"], ["report", "--help"]])
+def test_help_and_version_load_no_analysis(argv):
+    """``railss --help`` parses the command line before importing numpy, python-control or
+    matplotlib (issue 16); scripts/bench_cli.py times it."""
+    code = ("import sys\n"
+            f"sys.argv = ['railss', *{argv!r}]\n"
+            "from railss.cli import main\n"
+            "try:\n    main()\nexcept SystemExit as done:\n    assert done.code == 0, done\n"
+            "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in "
+            f"{HEAVY!r} or m.startswith('railss.'))), file=sys.stderr)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    loaded = done.stderr.split()
+    assert not [m for m in loaded if m.split(".")[0] in HEAVY], loaded
+    assert set(loaded) <= {"railss.cli", "railss.config", "railss._files"}, loaded
+
+
+def test_import_railss_loads_no_analysis():
+    code = ("import sys, railss\n"
+            f"print(' '.join(m for m in sys.modules if m.split('.')[0] in {HEAVY!r}))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.split()
+    assert loaded == []
+
+
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

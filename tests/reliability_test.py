@@ -523,19 +523,19 @@ def test_13_bad_types_are_value_errors(call):
 
 
 def test_13_ctrl_c_is_one_line_and_130(capsys, monkeypatch):
-    import railss.cli as cli
+    import railss.stability
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "critical_speed", interrupted)
+    monkeypatch.setattr(railss.stability, "critical_speed", interrupted)  # cli imports it late
     code, _, err = run(capsys, "critical-speed")
     assert code == 130 and err == "railss critical-speed: interrupted\n"
 
 
 @pytest.mark.slow
 def test_13_ctrl_c_of_a_real_process(tmp_path):
-    code = ("import sys, railss.cli; print('ready', flush=True); sys.exit(railss.cli.main("
+    code = ("import sys, railss.cli, railss.stability; print('ready', flush=True); sys.exit(railss.cli.main("
             "['sweep', '--values', '0.02:0.4:100000', '-q']))")
     process = subprocess.Popen(
         [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
