@@ -39,6 +39,22 @@ def test_printed_table_is_plainly_unstable(capsys):
     assert "vehicle note: Seed paper appendix as printed" in out
 
 
+def test_unstable_from_the_lowest_speed_says_so_then_lists_its_crossings(capsys):
+    """Unstable at v_min is a finding; the crossings further up follow it, and nothing says
+    there are none (issue 16: "no crossing in 1-150 m/s" above 8 crossings)."""
+    code, out, _ = run(capsys, "critical-speed", "--vehicle", "seed-printed")
+    _, json_out, _ = run(capsys, "critical-speed", "--vehicle", "seed-printed", "--json")
+    crossings = json.loads(json_out)["crossings"]
+    assert code == 0 and len(crossings) == 8
+    assert "no crossing" not in out and "no pole crosses" not in out
+    assert out.splitlines()[0].endswith(
+        "UNSTABLE already at the lowest speed searched, 1 m/s: a critical speed, if there is "
+        "one, lies below 1 m/s")
+    assert ("then 8 crossings of the imaginary axis in 1-150 m/s, at (m/s): 4.9 stabilising, "
+            "6.5 stabilising, 7.9 destabilising,") in out
+    assert out.index("crossings of the imaginary axis") < out.index("unstable between")
+
+
 def test_method_choice_and_the_grid_window(capsys):
     # The wide range: the exact method keeps the printed table's stable window, a 24-point grid
     # search (step 13 m/s) steps over it and says it is a search.

@@ -139,12 +139,24 @@ class CriticalSpeed:
                      f"  crossing pole: {self.frequency:.3f} Hz, wavelength "
                      f"{self.wavelength:.2f} m",
                      f"  unstable mode: {self.mode}"]
-        else:
-            lines = [f"UNSTABLE already at the lowest speed searched, {self.v_min:g} m/s: no "
-                     f"crossing in {self.v_min:g}-{self.v_max:g} m/s; a critical speed, if "
-                     f"there is one, lies below {self.v_min:g} m/s",
-                     f"  most unstable mode there: {self.mode}"]
+        else:  # a finding: unstable from the lowest speed, whatever crosses further up
+            lines = [f"UNSTABLE already at the lowest speed searched, {self.v_min:g} m/s: a "
+                     f"critical speed, if there is one, lies below {self.v_min:g} m/s",
+                     f"  most unstable mode there: {self.mode}",
+                     self._crossings_text()]
         return "\n".join((lines if whole_range else lines + [spans]) + [how])
+
+    def _crossings_text(self):
+        """The crossings above an unstable lowest speed, in words, in order of speed."""
+        span = f"{self.v_min:g}-{self.v_max:g} m/s"
+        table = None if self.crossings is None else self.crossings.to_pandas()
+        if table is None or len(table) == 0:
+            return f"  no pole crosses the imaginary axis in {span}"
+        table = table.sort_values("speed", kind="stable")
+        words = ", ".join(f"{speed:.1f} {'destabilising' if direction > 0 else 'stabilising'}"
+                          for speed, direction in zip(table["speed"], table["direction"]))
+        count = f"{len(table)} crossing{'s' if len(table) > 1 else ''}"
+        return f"  then {count} of the imaginary axis in {span}, at (m/s): {words}"
 
     @property
     def n_grid(self):
