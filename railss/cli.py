@@ -9,6 +9,7 @@ command gets the same handling (README, "Reliability").
 import argparse
 import contextlib
 import json
+import math
 import os
 import shlex
 import sys
@@ -41,6 +42,27 @@ def _add_speed_range(parser, low, high):
                         help=f"highest speed searched [m/s] (default: {high:g})")
 
 
+def _strict(value):
+    """``value`` made strict JSON: a NaN or infinite number is None (``null``; the reason is a
+    field beside it), numpy scalars and arrays plain Python."""
+    if isinstance(value, dict):
+        return {str(key): _strict(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(item) for item in value]
+    if hasattr(value, "tolist"):  # a numpy scalar or array
+        return _strict(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if value is None or isinstance(value, (str, bool, int, float)):
+        return value
+    return str(value)  # e.g. a complex pole: said, not dropped
+
+
+def _print_json(data):
+    """Every ``--json`` output: strict JSON (RFC 8259), no bare NaN or Infinity."""
+    print(json.dumps(_strict(data), indent=2, allow_nan=False))
+
+
 def _critical_speed_text(vehicle, result):
     text = f"{vehicle.name}: {result}"
     note = vehicle.notes.get("general")
@@ -56,7 +78,7 @@ def _cmd_critical_speed(args):
     result = critical_speed(vehicle, v_min=args.v_min, v_max=args.v_max, tol=args.tol,
                             method=args.method)
     if args.json:
-        print(json.dumps({"vehicle": vehicle.name, **result.to_dict()}, indent=2))
+        _print_json({"vehicle": vehicle.name, **result.to_dict()})
     else:
         print(_critical_speed_text(vehicle, result))
     return 0
@@ -134,7 +156,7 @@ def _cmd_modes(args):
         table = table[table["damping_ratio"] < 1.0]  # oscillatory modes only
     columns = ["frequency_hz", "damping_ratio", "label", "dominant", "dominant_share"]
     if args.json:
-        print(table[columns].to_json(orient="records", indent=2))
+        _print_json(table[columns].to_dict(orient="records"))
     else:
         print(f"modes of {result.vehicle} at {result.speed:g} m/s "
               f"({result.speed * 3.6:.1f} km/h)")
@@ -178,8 +200,8 @@ def _cmd_ride(args):
     vehicle = load_vehicle(args.vehicle)
     index = ride_index(vehicle, args.speed, track_psd(args.track), x=args.x, z=args.z)
     if args.json:
-        print(json.dumps({"vehicle": vehicle.name, "speed": args.speed, "track": args.track,
-                          "x": args.x, "z": args.z, "ride_index": index}, indent=2))
+        _print_json({"vehicle": vehicle.name, "speed": args.speed, "track": args.track,
+                     "x": args.x, "z": args.z, "ride_index": index})
     else:
         print(f"{vehicle.name} at {args.speed:g} m/s on {args.track}: Sperling ride index "
               f"Wz = {index:.2f} (carbody lateral, {args.x:g} m ahead of its centre, "
@@ -235,19 +257,19 @@ def _cmd_conicity(args):
     if args.plot:
         from .contact_plot import equivalent_conicity_plot
         _save(equivalent_conicity_plot(table), args.plot)
-    rows = [{"amplitude_mm": a * 1e3, "conicity": c, "conicity_regression": r}
+    low, high = (v * 1e3 for v in geometry.y_flange)
+    rows = [{"amplitude_mm": a * 1e3, "conicity": c, "conicity_regression": r,
+             "note": _conicity_note(a * 1e3, c, low, high)}
             for a, c, r in zip(table["amplitude"], table["conicity"],
                                table["conicity_regression"])]
     if args.json:
-        print(json.dumps({"wheel": geometry.wheel, "rail": geometry.rail,
-                          "inclination": geometry.inclination, "gauge_mm": args.gauge,
-                          "flange_back_mm": args.flange_back, "r0_mm": args.r0,
-                          "e0_mm": geometry.e0 * 1e3, "contact_angle0": geometry.angle0,
-                          "flange_contact_mm": [v * 1e3 for v in geometry.y_flange],
-                          "method": table.method, "table": rows}, indent=2,
-                         default=lambda v: None))
+        _print_json({"wheel": geometry.wheel, "rail": geometry.rail,
+                     "inclination": geometry.inclination, "gauge_mm": args.gauge,
+                     "flange_back_mm": args.flange_back, "r0_mm": args.r0,
+                     "e0_mm": geometry.e0 * 1e3, "contact_angle0": geometry.angle0,
+                     "flange_contact_mm": [low, high], "method": table.method,
+                     "table": rows})
         return 0
-    low, high = (v * 1e3 for v in geometry.y_flange)
     print(f"{geometry.wheel} on {geometry.rail} at {args.inclination}, gauge {args.gauge:g} mm, "
           f"flange-back {args.flange_back:g} mm: contact points {2 * geometry.e0 * 1e3:.1f} mm "
           f"apart, flange contact at y = {low:.2f} / {high:.2f} mm")
@@ -256,6 +278,17 @@ def _cmd_conicity(args):
         print(f"{row['amplitude_mm']:14.2f}  {row['conicity']:19.4f}  "
               f"{row['conicity_regression']:17.4f}")
     return 0
+
+
+def _conicity_note(amplitude, conicity, low, high):
+    """Why a conicity is missing (None where it is not): the reason beside the ``null``."""
+    if math.isfinite(conicity):
+        return None
+    if amplitude >= min(-low, high):
+        return (f"no value: the oscillation reaches the flange contact (y = {low:.2f} / "
+                f"{high:.2f} mm)")
+    return "no value: the oscillation reaches beyond the table or delta_r does not restore " \
+           "the wheelset"
 
 
 def _add_conicity(commands):
@@ -288,7 +321,9 @@ def _add_conicity(commands):
     p.add_argument("--amplitudes", type=_mm_range, default="1:8:0.5",
                    metavar="START:STOP:STEP|A,B,..",
                    help="wheelset lateral amplitudes [mm] (default: 1:8:0.5)")
-    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument("--json", action="store_true",
+                   help="print machine-readable JSON (null, with a note, where the conicity "
+                        "has no value)")
     p.add_argument("--plot", metavar="FILE.png", help="also draw conicity versus amplitude")
     p.set_defaults(run=_cmd_conicity, outputs=(("plot", "figure"),))
 

@@ -107,6 +107,32 @@ def test_help_lists_the_commands():
     assert done.returncode == 0 and "critical-speed" in done.stdout
 
 
+def _strict_json(text):
+    """``text`` parsed as strict JSON: a bare NaN, Infinity or -Infinity fails the test."""
+    return json.loads(text, parse_constant=lambda constant: pytest.fail(
+        f"{constant} is not JSON"))
+
+
+@pytest.mark.parametrize("argv", [
+    ["conicity", "--amplitudes", "1:8:0.5"],  # NaN beyond flange contact
+    ["critical-speed", "--vehicle", "seed-printed"], ["critical-speed", "--v-max", "50"],
+    ["critical-speed", "--v-min", "70", "--method", "grid"],
+    ["modes", "--speed", "50", "--all"], ["ride", "--speed", "40"]])
+def test_every_json_output_is_strict(capsys, argv):
+    code, out, _ = run(capsys, *argv, "--json")
+    assert code == 0
+    _strict_json(out)
+
+
+def test_a_missing_conicity_is_null_with_its_reason(capsys):
+    code, out, _ = run(capsys, "conicity", "--amplitudes", "1:8:0.5", "--json")
+    rows = _strict_json(out)["table"]
+    missing = [row for row in rows if row["conicity"] is None]
+    assert code == 0 and [row["amplitude_mm"] for row in missing] == [6.5, 7.0, 7.5, 8.0]
+    assert all("flange contact" in row["note"] for row in missing)
+    assert all(row["note"] is None for row in rows if row["conicity"] is not None)
+
+
 HEAVY = ("numpy", "scipy", "pandas", "control", "matplotlib")
 
 
