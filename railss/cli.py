@@ -214,14 +214,12 @@ def _cmd_report(args):
     from .report_html import report
     from .study import conicity_grid, speed_grid
     _validate.speed_range(args.v_min, args.v_max)
-    page = report(args.vehicle, args.out, speeds=speed_grid(args.v_min, args.v_max),
+    report(args.vehicle, args.out, speeds=speed_grid(args.v_min, args.v_max),
                   conicities=conicity_grid(args.gamma_min, args.gamma_max),
                   bode_speeds=args.bode_speeds, time_speeds=args.time_speeds,
                   track=args.track, quiet=args.quiet, force=args.force,
                   command=shlex.join(["railss"] + args.argv))
-    if not args.quiet:
-        print(page)
-    return 0
+    return 0  # quiet: the report is where --out says (README, "Command line")
 
 
 # -- railss conicity (railss.contact; docs/contact.md) ----------------------------------------
@@ -341,7 +339,7 @@ def _cmd_study(args):
             return 1
         client = Client(args.scheduler, timeout="30s")
     try:
-        page = study_report(spec, args.out, executor=client, workers=args.workers,
+        study_report(spec, args.out, executor=client, workers=args.workers,
                             resume=args.resume, progress=None if not args.quiet else False,
                             command=shlex.join(["railss"] + args.argv))
     except KeyboardInterrupt:
@@ -354,9 +352,7 @@ def _cmd_study(args):
     finally:
         if client is not None:
             client.close()
-    if not args.quiet:
-        print(page)
-    return 0
+    return 0  # quiet: the study is where --out says
 
 
 def build_parser():
@@ -491,7 +487,7 @@ def build_parser():
     track = defaults["study.track"]
     p.add_argument("--track", default=track, metavar="CLASS",
                    help=f"track class of the ride index and random input (default: {track})")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no output")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
     p.add_argument("--force", action="store_true",
                    help="write into a non-empty directory that is not an earlier report")
     p.set_defaults(run=_cmd_report)
@@ -513,7 +509,7 @@ def build_parser():
                        help="run on this dask.distributed scheduler (default: local processes)")
     where.add_argument("--workers", type=int, metavar="N",
                        help="number of local worker processes (default: the usable cores)")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no output")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
     p.set_defaults(run=_cmd_study)
     return parser
 

@@ -273,3 +273,13 @@ def test_seed_figures_script_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     for name in ("seed_figs_9_15.png", "seed_figs_16_18.png"):
         assert (tmp_path / name).read_bytes()[:8] == PNG
+
+
+def test_commands_that_write_files_print_nothing(capsys, monkeypatch, tmp_path):
+    """README: commands that write files print nothing on stdout (issue 16: report printed its
+    path); the report itself is replaced by a stand-in that only says where it wrote."""
+    import railss.report_html
+    monkeypatch.setattr(railss.report_html, "report",
+                        lambda vehicle, out, **kwargs: Path(out) / "report.html")
+    code, out, err = run(capsys, "report", "--out", str(tmp_path / "r"))
+    assert code == 0 and out == "" and err == ""

@@ -94,7 +94,7 @@ def test_a_grid_study_file_with_a_vehicle_file_beside_it(tmp_path, capsys):
     assert main(["study", str(spec), "--out", str(out), "--quiet"]) == 1
     assert "holds a parameter study already (6 of 6" in capsys.readouterr().err
     assert main(["study", str(spec), "--out", str(out), "--resume"]) == 0
-    assert capsys.readouterr().out.strip() == str(out / "summary.html")
+    assert capsys.readouterr().out == ""  # quiet without --quiet: it writes files
     assert "6 variants were read back" in (out / "summary.html").read_text()
 
 
