@@ -230,6 +230,49 @@ def memory_limit():
     return limit
 
 
+#: The one range syntax of the command line and the study files: ``START:STOP:N``, N values
+#: from START to STOP, both included (:func:`numpy.linspace`).
+RANGE_SYNTAX = "START:STOP:N"
+
+
+def value_range(text, what="the values", unit=""):
+    """``"start:stop:n"`` (n values, ends included, as :func:`numpy.linspace`) or
+    ``"a,b,c"`` as a float array; a ValueError that says what is wrong otherwise, e.g. a step
+    given where the count is expected (``0.1:0.3:0.05``: did you mean ``0.1:0.3:5``?)."""
+    text = str(text).strip()
+    units = f" [{unit}]" if unit else ""
+    if ":" not in text:
+        try:
+            return np.array([float(item) for item in text.split(",")])
+        except ValueError:
+            raise ValueError(f"{what}: {text!r} is not {RANGE_SYNTAX} or a comma-separated list "
+                             f"of numbers{units}") from None
+    parts = text.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        start, stop, count = (float(part) for part in parts)
+    except ValueError:
+        raise ValueError(f"{what}: {text!r} is not {RANGE_SYNTAX} (N values from START to "
+                         f"STOP, both included) or a comma-separated list of numbers{units}"
+                         ) from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise ValueError(f"{what}: {text!r}: START and STOP must be finite")
+    if count != int(count) if math.isfinite(count) else True:
+        hint = ""
+        if math.isfinite(count) and count > 0 and stop != start:
+            steps = abs(stop - start) / count
+            if abs(steps - round(steps)) < 1e-6 * max(1.0, steps):
+                hint = f"; did you mean {parts[0]}:{parts[1]}:{round(steps) + 1}?"
+        raise ValueError(f"{what}: {text!r}: N must be a whole number of values ({RANGE_SYNTAX}"
+                         f", N values from START to STOP){hint}")
+    if count < 1:
+        raise ValueError(f"{what}: {text!r}: N must be at least 1")
+    # the size first: 0.02:0.4:1000000000 would take 8 GB before anything else
+    check_size(what, count, 8 * 25, hint="fewer values", items="values")
+    return np.linspace(start, stop, int(count))
+
+
 def _bytes(n):
     for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if n >= size:

@@ -84,26 +84,14 @@ def _cmd_critical_speed(args):
     return 0
 
 
-def _values(text):
-    """``start:stop:n`` (n values, ends included) or a comma-separated list of numbers."""
-    import numpy as np
-
+def _values(text, what="the values", unit=""):
+    """``START:STOP:N`` (N values, ends included) or a comma-separated list of numbers: the one
+    range syntax of every command (and of the study files), :func:`railss._validate.value_range`."""
     from . import _validate
     try:
-        if ":" in text:
-            start, stop, count = text.split(":")
-            if int(count) < 1:
-                raise ValueError
-            # the size first: 0.02:0.4:1000000000 would take 8 GB before anything else
-            _validate.check_size("the values", int(count), 8 * 25, hint="fewer values",
-                                 items="values")
-            return np.linspace(float(start), float(stop), int(count))
-        return np.array([float(item) for item in text.split(",")])
+        return _validate.value_range(text, what, unit)
     except ValueError as error:
-        if str(error).startswith("the values"):  # well formed, but too many
-            raise argparse.ArgumentTypeError(str(error)) from None
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not START:STOP:N or a comma-separated list of numbers") from None
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _speeds(args):
@@ -224,18 +212,8 @@ def _cmd_report(args):
 
 # -- railss conicity (railss.contact; docs/contact.md) ----------------------------------------
 def _mm_range(text):
-    """``start:stop:step`` in mm (ends included) or a comma-separated list of mm."""
-    import numpy as np
-    try:
-        if ":" in text:
-            start, stop, step = (float(v) for v in text.split(":"))
-            if step <= 0 or stop < start:
-                raise ValueError
-            return np.arange(start, stop + step / 2, step)
-        return np.array([float(item) for item in text.split(",")])
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not START:STOP:STEP (mm) or a comma-separated list of mm") from None
+    """``START:STOP:N`` in mm (N values, ends included) or a comma-separated list of mm."""
+    return _values(text, "the amplitudes", "mm")
 
 
 def _millimetres(value, name):
@@ -316,9 +294,10 @@ def _add_conicity(commands):
                         f"{flange_back:g})")
     p.add_argument("--r0", type=float, default=r0, metavar="MM",
                    help=f"rolling radius at the taping line [mm] (default: {r0:g})")
-    p.add_argument("--amplitudes", type=_mm_range, default="1:8:0.5",
-                   metavar="START:STOP:STEP|A,B,..",
-                   help="wheelset lateral amplitudes [mm] (default: 1:8:0.5)")
+    p.add_argument("--amplitudes", type=_mm_range, default="1:8:15",
+                   metavar="START:STOP:N|A,B,..",
+                   help="wheelset lateral amplitudes [mm]: N values from START to STOP, both "
+                        "included, or a list (default: 1:8:15, every 0.5 mm)")
     p.add_argument("--json", action="store_true",
                    help="print machine-readable JSON (null, with a note, where the conicity "
                         "has no value)")
@@ -404,7 +383,9 @@ def build_parser():
                    help="parameter name (default: gamma, the effective conicity)")
     values = defaults["cli.sweep_values"]
     p.add_argument("--values", type=_values, default=values,
-                   metavar="START:STOP:N|A,B,..", help=f"values (default: {values})")
+                   metavar="START:STOP:N|A,B,..",
+                   help=f"values: N from START to STOP, both included, or a list (default: "
+                        f"{values})")
     p.add_argument("--out", "-o", metavar="FILE.csv", help="write the table here "
                                                            "(default: print it as CSV)")
     p.add_argument("--plot", metavar="FILE.png", help="also draw critical speed versus value")

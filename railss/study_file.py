@@ -138,6 +138,9 @@ def load_study_spec(path):
         if samples is not None:
             raise ValueError(f"{source}: a [grid] is a full-factorial design, its size is that "
                              f"of the grid: drop samples = {samples!r}")
+        # a parameter's values: a list, or the command line's range "START:STOP:N"
+        grid = {name: _validate.value_range(values, f"{source} [grid] {name}").tolist()
+                if isinstance(values, str) else values for name, values in grid.items()}
         factorial_design(grid)
     else:
         if design not in METHODS:

@@ -114,7 +114,7 @@ def _strict_json(text):
 
 
 @pytest.mark.parametrize("argv", [
-    ["conicity", "--amplitudes", "1:8:0.5"],  # NaN beyond flange contact
+    ["conicity", "--amplitudes", "1:8:15"],  # NaN beyond flange contact
     ["critical-speed", "--vehicle", "seed-printed"], ["critical-speed", "--v-max", "50"],
     ["critical-speed", "--v-min", "70", "--method", "grid"],
     ["modes", "--speed", "50", "--all"], ["ride", "--speed", "40"]])
@@ -125,7 +125,7 @@ def test_every_json_output_is_strict(capsys, argv):
 
 
 def test_a_missing_conicity_is_null_with_its_reason(capsys):
-    code, out, _ = run(capsys, "conicity", "--amplitudes", "1:8:0.5", "--json")
+    code, out, _ = run(capsys, "conicity", "--amplitudes", "1:8:15", "--json")
     rows = _strict_json(out)["table"]
     missing = [row for row in rows if row["conicity"] is None]
     assert code == 0 and [row["amplitude_mm"] for row in missing] == [6.5, 7.0, 7.5, 8.0]
@@ -283,3 +283,34 @@ def test_commands_that_write_files_print_nothing(capsys, monkeypatch, tmp_path):
                         lambda vehicle, out, **kwargs: Path(out) / "report.html")
     code, out, err = run(capsys, "report", "--out", str(tmp_path / "r"))
     assert code == 0 and out == "" and err == ""
+
+
+@pytest.mark.parametrize("argv, values", [
+    (["sweep", "--values", "0.1:0.3:5"], [0.1, 0.15, 0.2, 0.25, 0.3]),
+    (["conicity", "--amplitudes", "1:3:5"], [1.0, 1.5, 2.0, 2.5, 3.0]),  # N values, like sweep
+    (["conicity"], [1.0 + 0.5 * k for k in range(15)]),  # the default, every 0.5 mm
+    (["report", "--time-speeds", "40:60:3"], [40.0, 50.0, 60.0])])
+def test_one_range_syntax_start_stop_n(argv, values):
+    from railss.cli import build_parser
+    parsed = build_parser().parse_args(argv)
+    got = parsed.values if argv[0] == "sweep" else (
+        parsed.amplitudes if argv[0] == "conicity" else parsed.time_speeds)
+    assert list(got) == pytest.approx(values)
+
+
+@pytest.mark.parametrize("argv, hint", [
+    (["sweep", "--values", "0.1:0.3:0.05"], "did you mean 0.1:0.3:5?"),
+    (["conicity", "--amplitudes", "1:8:0.5"], "did you mean 1:8:15?")])
+def test_a_step_where_n_is_expected_says_what_was_meant(capsys, argv, hint):
+    with pytest.raises(SystemExit) as exit_:
+        run(capsys, *argv)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "N must be a whole number of values" in err and hint in err
+
+
+def test_help_says_the_range_syntax(capsys):
+    for command in ("sweep", "conicity"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "START:STOP:N" in text and "from START to STOP, both included" in text

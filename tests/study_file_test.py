@@ -106,6 +106,8 @@ def test_a_grid_study_file_with_a_vehicle_file_beside_it(tmp_path, capsys):
     ("[grid]\ngamma = [0.1]\n[distributions]\ngamma = ['uniform', 0.1, 0.2]\n", "either"),
     ("[grid]\ngamma = [0.1]\n[outputs]\nride_speed = [3]\n", "did you mean 'ride_speeds'"),
     ("[grid]\ngama = [0.1]\n", "did you mean 'gamma'"),
+    ("[grid]\ngamma = '0.1:0.3:0.05'\n", "N must be a whole number of values (START:STOP:N, "
+     "N values from START to STOP); did you mean 0.1:0.3:5?"),
 ])
 def test_bad_study_files_fail_in_one_line(tmp_path, capsys, text, message):
     spec = _spec(tmp_path, text)
@@ -113,6 +115,12 @@ def test_bad_study_files_fail_in_one_line(tmp_path, capsys, text, message):
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()  # nothing started
+
+
+def test_a_grid_takes_the_command_lines_range(tmp_path):
+    """One range syntax, START:STOP:N, in the command line and the study files (issue 16)."""
+    spec = load_study_spec(_spec(tmp_path, "[grid]\ngamma = '0.1:0.3:5'\nc_sy = [2e4]\n"))
+    assert spec.grid["gamma"] == pytest.approx([0.1, 0.15, 0.2, 0.25, 0.3])
 
 
 def test_a_scheduler_without_dask_is_one_line_naming_the_extra(tmp_path, capsys, monkeypatch):
