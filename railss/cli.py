@@ -169,16 +169,27 @@ def _cmd_bode(args):
     return 0
 
 
+#: ``railss simulate`` says so before it writes a CSV larger than this [bytes].
+LARGE_CSV = 100e6
+
+
 def _cmd_simulate(args):
-    from .response import simulate
+    from .response import WHEELSET_OUTPUTS, simulate
     from .response_plot import time_response_plot
     result = simulate(load_vehicle(args.vehicle), args.speed, _profile(args), args.duration,
                       dt=args.dt, outputs=args.output, x_start=args.x_start)
     frame = result.to_pandas()  # time, inputs, outputs and states: keep the first three
-    _files.write_csv(frame[["time", *result.input_labels, *result.output_labels]], args.out,
-                     index=False)
-    if args.plot:
-        _save(time_response_plot(result, outputs=args.output), args.plot)
+    frame = frame[["time", *result.input_labels, *result.output_labels]]
+    sample = frame.head(200).to_numpy(dtype=float)  # a CSV cell: the number's repr and a comma
+    size = sum(len(repr(float(x))) + 1 for x in sample.flat) / max(len(sample), 1) * len(frame)
+    if size > LARGE_CSV:
+        warnings.warn(f"writing about {size / 1e6:.3g} MB to {args.out} ({len(frame)} rows of "
+                      f"{frame.shape[1]} columns); --output NAME .. keeps fewer columns, a "
+                      f"shorter --duration or a longer --dt fewer rows", stacklevel=2)
+    _files.write_csv(frame, args.out, index=False)
+    if args.plot:  # by default the leading wheelset's lateral, yaw and acceleration
+        _save(time_response_plot(result, outputs=args.output or list(WHEELSET_OUTPUTS)),
+              args.plot)
     return 0
 
 
@@ -429,7 +440,9 @@ def build_parser():
                    help="carbody centre's position on the track at t = 0 [m] (default: 0, "
                         "or for a measured FILE.csv the last wheelset on its first point)")
     p.add_argument("--out", "-o", required=True, metavar="FILE.csv", help="CSV to write")
-    p.add_argument("--plot", metavar="FILE.png", help="also plot the outputs")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="also plot the outputs (default: those of --output, else the leading "
+                        "wheelset's y_w1 psi_w1 y_w1_ddot)")
     p.set_defaults(run=_cmd_simulate, outputs=(("out", "file"), ("plot", "figure")))
 
     p = commands.add_parser("ride", help="Sperling ride index on a track class",

@@ -314,3 +314,28 @@ def test_help_says_the_range_syntax(capsys):
             main([command, "--help"])
         text = " ".join(capsys.readouterr().out.split())
         assert "START:STOP:N" in text and "from START to STOP, both included" in text
+
+
+def test_simulate_plots_the_wheelset_and_says_before_a_large_csv(capsys, monkeypatch,
+                                                                   tmp_path):
+    """issue 16: --plot drew carbody and bogie only; a 1.6 GB CSV was written without a word."""
+    import matplotlib.figure
+    import railss.cli
+    import railss.response_plot
+    drawn = []
+
+    def plot(result, outputs=None, **kwargs):
+        drawn.append(outputs)
+        return matplotlib.figure.Figure()
+
+    monkeypatch.setattr(railss.response_plot, "time_response_plot", plot)
+    monkeypatch.setattr(railss.cli, "LARGE_CSV", 300e3, raising=False)  # bytes: 0.5 s of 56 columns is more, of 6 less
+    code, out, err = run(capsys, "simulate", "--speed", "40", "--duration", "0.5", "--out",
+                         str(tmp_path / "t.csv"), "--plot", str(tmp_path / "t.png"))
+    assert code == 0 and out == "" and drawn == [["y_w1", "psi_w1", "y_w1_ddot"]]
+    assert err.startswith("railss simulate: warning: writing about ") and " MB to " in err
+    assert err.count("\n") == 1 and "--output NAME" in err
+    code, _, err = run(capsys, "simulate", "--speed", "40", "--duration", "0.5", "--output",
+                       "y_c", "--out", str(tmp_path / "c.csv"), "--plot",
+                       str(tmp_path / "c.png"))
+    assert code == 0 and drawn[-1] == ["y_c"] and err == ""
