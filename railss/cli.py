@@ -524,12 +524,22 @@ def _add_track(parser, default):
                         help="random profile seed (default: 0)")
 
 
-def _one_line_warnings(command):
-    """Show warnings as ``railss COMMAND: warning: ...``, one line each, on stderr."""
+def _one_line_warnings(prog):
+    """Show warnings as ``PROG: warning: ...``, one line each, on stderr."""
     def show(message, category, filename, lineno, file=None, line=None):
         text = " ".join(str(message).split())
-        print(f"railss {command}: warning: {text}", file=sys.stderr)
+        print(f"{prog}: warning: {text}", file=sys.stderr)
     return show
+
+
+@contextlib.contextmanager
+def one_line_warnings(prog):
+    """Within it, warnings are shown as the ``railss`` command shows them: ``PROG: warning:
+    ...``, one line each on stderr, no source line (for scripts: ``with
+    one_line_warnings("seed_figures.py"): ...``)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warnings(prog)
+        yield
 
 
 #: Failures a message explains: exit 1, one line, no traceback.
@@ -545,8 +555,7 @@ def main(argv=None):
         args.argv = argv
         command = args.command
         with contextlib.ExitStack() as stack:
-            stack.enter_context(warnings.catch_warnings())
-            warnings.showwarning = _one_line_warnings(command)
+            stack.enter_context(one_line_warnings(f"railss {command}"))
             if args.max_memory:
                 stack.enter_context(_memory_limit(args.max_memory))
             _check_outputs(args)

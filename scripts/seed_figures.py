@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from railss import response_plot  # noqa: E402
+from railss.cli import one_line_warnings  # noqa: E402
 
 
 def main(argv=None):
@@ -23,8 +24,9 @@ def main(argv=None):
     parser.add_argument("--out-dir", type=Path, default=Path("."), help="folder for the PNGs")
     parser.add_argument("--vehicle", default="seed", help="preset name or TOML file")
     args = parser.parse_args(argv)
-    figures = {"seed_figs_9_15.png": response_plot.seed_time_plot(args.vehicle),
-               "seed_figs_16_18.png": response_plot.seed_critical_plot(args.vehicle)}
+    with one_line_warnings("seed_figures.py"):  # as the railss command shows them
+        figures = {"seed_figs_9_15.png": response_plot.seed_time_plot(args.vehicle),
+                   "seed_figs_16_18.png": response_plot.seed_critical_plot(args.vehicle)}
     for name, figure in figures.items():
         figure.savefig(args.out_dir / name, dpi=120, bbox_inches="tight")
         print(f"wrote {args.out_dir / name}")

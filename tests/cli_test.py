@@ -271,6 +271,10 @@ def test_seed_figures_script_runs(tmp_path):
                            str(tmp_path)], capture_output=True, text=True,
                           cwd=Path(__file__).parents[1])
     assert done.returncode == 0, done.stderr
+    # warnings as the command line shows them (issue 16: a raw UnstableWarning and its line)
+    assert done.stderr.startswith("seed_figures.py: warning: simulation at "), done.stderr
+    assert all(line.startswith("seed_figures.py: warning: ")
+               for line in done.stderr.splitlines()) and "UnstableWarning" not in done.stderr
     for name in ("seed_figs_9_15.png", "seed_figs_16_18.png"):
         assert (tmp_path / name).read_bytes()[:8] == PNG
 
