@@ -9,21 +9,25 @@ command gets the same handling (README, "Reliability").
 import argparse
 import contextlib
 import json
+import math
 import os
 import shlex
 import sys
 import warnings
 
-import numpy as np
-
-from . import __version__, _files, _validate
+# Only what parsing the command line needs: numpy, python-control, matplotlib and the
+# analysis are imported by the command that uses them, so ``railss --help`` and
+# ``railss --version`` answer at once (issue 16; tests/cli_test.py checks the modules).
+from . import __version__, _files
 from .config import defaults
-from .stability import critical_speed, critical_speed_sweep, modes, pole_locus
-from .study import conicity_grid, speed_grid
-from .vehicle import VehicleError
-from .vehicle_file import load_vehicle
 
 __all__ = ["main"]
+
+
+def load_vehicle(name_or_path):
+    """:func:`railss.load_vehicle`, imported when a command first needs a vehicle."""
+    from .vehicle_file import load_vehicle
+    return load_vehicle(name_or_path)
 
 
 def _add_vehicle(parser):
@@ -38,6 +42,27 @@ def _add_speed_range(parser, low, high):
                         help=f"highest speed searched [m/s] (default: {high:g})")
 
 
+def _strict(value):
+    """``value`` made strict JSON: a NaN or infinite number is None (``null``; the reason is a
+    field beside it), numpy scalars and arrays plain Python."""
+    if isinstance(value, dict):
+        return {str(key): _strict(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(item) for item in value]
+    if hasattr(value, "tolist"):  # a numpy scalar or array
+        return _strict(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if value is None or isinstance(value, (str, bool, int, float)):
+        return value
+    return str(value)  # e.g. a complex pole: said, not dropped
+
+
+def _print_json(data):
+    """Every ``--json`` output: strict JSON (RFC 8259), no bare NaN or Infinity."""
+    print(json.dumps(_strict(data), indent=2, allow_nan=False))
+
+
 def _critical_speed_text(vehicle, result):
     text = f"{vehicle.name}: {result}"
     note = vehicle.notes.get("general")
@@ -48,36 +73,31 @@ def _critical_speed_text(vehicle, result):
 
 
 def _cmd_critical_speed(args):
+    from .stability import critical_speed
     vehicle = load_vehicle(args.vehicle)
     result = critical_speed(vehicle, v_min=args.v_min, v_max=args.v_max, tol=args.tol,
                             method=args.method)
     if args.json:
-        print(json.dumps({"vehicle": vehicle.name, **result.to_dict()}, indent=2))
+        _print_json({"vehicle": vehicle.name, **result.to_dict()})
     else:
         print(_critical_speed_text(vehicle, result))
     return 0
 
 
-def _values(text):
-    """``start:stop:n`` (n values, ends included) or a comma-separated list of numbers."""
+def _values(text, what="the values", unit=""):
+    """``START:STOP:N`` (N values, ends included) or a comma-separated list of numbers: the one
+    range syntax of every command (and of the study files), :func:`railss._validate.value_range`."""
+    from . import _validate
     try:
-        if ":" in text:
-            start, stop, count = text.split(":")
-            if int(count) < 1:
-                raise ValueError
-            # the size first: 0.02:0.4:1000000000 would take 8 GB before anything else
-            _validate.check_size("the values", int(count), 8 * 25, hint="fewer values",
-                                 items="values")
-            return np.linspace(float(start), float(stop), int(count))
-        return np.array([float(item) for item in text.split(",")])
+        return _validate.value_range(text, what, unit)
     except ValueError as error:
-        if str(error).startswith("the values"):  # well formed, but too many
-            raise argparse.ArgumentTypeError(str(error)) from None
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not START:STOP:N or a comma-separated list of numbers") from None
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _speeds(args):
+    import numpy as np
+
+    from . import _validate
     v_min, v_max = _validate.speed(args.v_min, "v_min"), _validate.speed(args.v_max, "v_max")
     _validate.check_size("the speeds", args.n_speeds, 8, items="speeds")
     return np.linspace(v_min, v_max, args.n_speeds)
@@ -88,6 +108,7 @@ def _save(figure, path):
 
 
 def _cmd_locus(args):
+    from .stability import pole_locus
     from .stability_plot import pole_locus_plot
     if args.n_speeds < 2 or not 0 < args.v_min < args.v_max:
         raise ValueError(f"need 0 < v_min < v_max and --n-speeds >= 2, got {args.v_min:g}, "
@@ -100,6 +121,7 @@ def _cmd_locus(args):
 
 
 def _cmd_sweep(args):
+    from .stability import critical_speed_sweep
     from .stability_plot import critical_speed_sweep_plot
     vehicle = load_vehicle(args.vehicle)
     sweep = critical_speed_sweep(vehicle, tuple(args.parameter.split("=")), args.values,
@@ -115,13 +137,14 @@ def _cmd_sweep(args):
 
 
 def _cmd_modes(args):
+    from .stability import modes
     result = modes(load_vehicle(args.vehicle), args.speed)
     table = result.to_pandas()
     if not args.all:
         table = table[table["damping_ratio"] < 1.0]  # oscillatory modes only
     columns = ["frequency_hz", "damping_ratio", "label", "dominant", "dominant_share"]
     if args.json:
-        print(table[columns].to_json(orient="records", indent=2))
+        _print_json(table[columns].to_dict(orient="records"))
     else:
         print(f"modes of {result.vehicle} at {result.speed:g} m/s "
               f"({result.speed * 3.6:.1f} km/h)")
@@ -146,16 +169,27 @@ def _cmd_bode(args):
     return 0
 
 
+#: ``railss simulate`` says so before it writes a CSV larger than this [bytes].
+LARGE_CSV = 100e6
+
+
 def _cmd_simulate(args):
-    from .response import simulate
+    from .response import WHEELSET_OUTPUTS, simulate
     from .response_plot import time_response_plot
     result = simulate(load_vehicle(args.vehicle), args.speed, _profile(args), args.duration,
                       dt=args.dt, outputs=args.output, x_start=args.x_start)
     frame = result.to_pandas()  # time, inputs, outputs and states: keep the first three
-    _files.write_csv(frame[["time", *result.input_labels, *result.output_labels]], args.out,
-                     index=False)
-    if args.plot:
-        _save(time_response_plot(result, outputs=args.output), args.plot)
+    frame = frame[["time", *result.input_labels, *result.output_labels]]
+    sample = frame.head(200).to_numpy(dtype=float)  # a CSV cell: the number's repr and a comma
+    size = sum(len(repr(float(x))) + 1 for x in sample.flat) / max(len(sample), 1) * len(frame)
+    if size > LARGE_CSV:
+        warnings.warn(f"writing about {size / 1e6:.3g} MB to {args.out} ({len(frame)} rows of "
+                      f"{frame.shape[1]} columns); --output NAME .. keeps fewer columns, a "
+                      f"shorter --duration or a longer --dt fewer rows", stacklevel=2)
+    _files.write_csv(frame, args.out, index=False)
+    if args.plot:  # by default the leading wheelset's lateral, yaw and acceleration
+        _save(time_response_plot(result, outputs=args.output or list(WHEELSET_OUTPUTS)),
+              args.plot)
     return 0
 
 
@@ -165,8 +199,8 @@ def _cmd_ride(args):
     vehicle = load_vehicle(args.vehicle)
     index = ride_index(vehicle, args.speed, track_psd(args.track), x=args.x, z=args.z)
     if args.json:
-        print(json.dumps({"vehicle": vehicle.name, "speed": args.speed, "track": args.track,
-                          "x": args.x, "z": args.z, "ride_index": index}, indent=2))
+        _print_json({"vehicle": vehicle.name, "speed": args.speed, "track": args.track,
+                     "x": args.x, "z": args.z, "ride_index": index})
     else:
         print(f"{vehicle.name} at {args.speed:g} m/s on {args.track}: Sperling ride index "
               f"Wz = {index:.2f} (carbody lateral, {args.x:g} m ahead of its centre, "
@@ -175,31 +209,22 @@ def _cmd_ride(args):
 
 
 def _cmd_report(args):
+    from . import _validate
     from .report_html import report
+    from .study import conicity_grid, speed_grid
     _validate.speed_range(args.v_min, args.v_max)
-    page = report(args.vehicle, args.out, speeds=speed_grid(args.v_min, args.v_max),
+    report(args.vehicle, args.out, speeds=speed_grid(args.v_min, args.v_max),
                   conicities=conicity_grid(args.gamma_min, args.gamma_max),
                   bode_speeds=args.bode_speeds, time_speeds=args.time_speeds,
                   track=args.track, quiet=args.quiet, force=args.force,
                   command=shlex.join(["railss"] + args.argv))
-    if not args.quiet:
-        print(page)
-    return 0
+    return 0  # quiet: the report is where --out says (README, "Command line")
 
 
 # -- railss conicity (railss.contact; docs/contact.md) ----------------------------------------
 def _mm_range(text):
-    """``start:stop:step`` in mm (ends included) or a comma-separated list of mm."""
-    try:
-        if ":" in text:
-            start, stop, step = (float(v) for v in text.split(":"))
-            if step <= 0 or stop < start:
-                raise ValueError
-            return np.arange(start, stop + step / 2, step)
-        return np.array([float(item) for item in text.split(",")])
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not START:STOP:STEP (mm) or a comma-separated list of mm") from None
+    """``START:STOP:N`` in mm (N values, ends included) or a comma-separated list of mm."""
+    return _values(text, "the amplitudes", "mm")
 
 
 def _millimetres(value, name):
@@ -219,19 +244,19 @@ def _cmd_conicity(args):
     if args.plot:
         from .contact_plot import equivalent_conicity_plot
         _save(equivalent_conicity_plot(table), args.plot)
-    rows = [{"amplitude_mm": a * 1e3, "conicity": c, "conicity_regression": r}
+    low, high = (v * 1e3 for v in geometry.y_flange)
+    rows = [{"amplitude_mm": a * 1e3, "conicity": c, "conicity_regression": r,
+             "note": _conicity_note(a * 1e3, c, low, high)}
             for a, c, r in zip(table["amplitude"], table["conicity"],
                                table["conicity_regression"])]
     if args.json:
-        print(json.dumps({"wheel": geometry.wheel, "rail": geometry.rail,
-                          "inclination": geometry.inclination, "gauge_mm": args.gauge,
-                          "flange_back_mm": args.flange_back, "r0_mm": args.r0,
-                          "e0_mm": geometry.e0 * 1e3, "contact_angle0": geometry.angle0,
-                          "flange_contact_mm": [v * 1e3 for v in geometry.y_flange],
-                          "method": table.method, "table": rows}, indent=2,
-                         default=lambda v: None))
+        _print_json({"wheel": geometry.wheel, "rail": geometry.rail,
+                     "inclination": geometry.inclination, "gauge_mm": args.gauge,
+                     "flange_back_mm": args.flange_back, "r0_mm": args.r0,
+                     "e0_mm": geometry.e0 * 1e3, "contact_angle0": geometry.angle0,
+                     "flange_contact_mm": [low, high], "method": table.method,
+                     "table": rows})
         return 0
-    low, high = (v * 1e3 for v in geometry.y_flange)
     print(f"{geometry.wheel} on {geometry.rail} at {args.inclination}, gauge {args.gauge:g} mm, "
           f"flange-back {args.flange_back:g} mm: contact points {2 * geometry.e0 * 1e3:.1f} mm "
           f"apart, flange contact at y = {low:.2f} / {high:.2f} mm")
@@ -240,6 +265,17 @@ def _cmd_conicity(args):
         print(f"{row['amplitude_mm']:14.2f}  {row['conicity']:19.4f}  "
               f"{row['conicity_regression']:17.4f}")
     return 0
+
+
+def _conicity_note(amplitude, conicity, low, high):
+    """Why a conicity is missing (None where it is not): the reason beside the ``null``."""
+    if math.isfinite(conicity):
+        return None
+    if amplitude >= min(-low, high):
+        return (f"no value: the oscillation reaches the flange contact (y = {low:.2f} / "
+                f"{high:.2f} mm)")
+    return "no value: the oscillation reaches beyond the table or delta_r does not restore " \
+           "the wheelset"
 
 
 def _add_conicity(commands):
@@ -269,10 +305,13 @@ def _add_conicity(commands):
                         f"{flange_back:g})")
     p.add_argument("--r0", type=float, default=r0, metavar="MM",
                    help=f"rolling radius at the taping line [mm] (default: {r0:g})")
-    p.add_argument("--amplitudes", type=_mm_range, default=_mm_range("1:8:0.5"),
-                   metavar="START:STOP:STEP|A,B,..",
-                   help="wheelset lateral amplitudes [mm] (default: 1:8:0.5)")
-    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument("--amplitudes", type=_mm_range, default="1:8:15",
+                   metavar="START:STOP:N|A,B,..",
+                   help="wheelset lateral amplitudes [mm]: N values from START to STOP, both "
+                        "included, or a list (default: 1:8:15, every 0.5 mm)")
+    p.add_argument("--json", action="store_true",
+                   help="print machine-readable JSON (null, with a note, where the conicity "
+                        "has no value)")
     p.add_argument("--plot", metavar="FILE.png", help="also draw conicity versus amplitude")
     p.set_defaults(run=_cmd_conicity, outputs=(("plot", "figure"),))
 
@@ -290,7 +329,7 @@ def _cmd_study(args):
             return 1
         client = Client(args.scheduler, timeout="30s")
     try:
-        page = study_report(spec, args.out, executor=client, workers=args.workers,
+        study_report(spec, args.out, executor=client, workers=args.workers,
                             resume=args.resume, progress=None if not args.quiet else False,
                             command=shlex.join(["railss"] + args.argv))
     except KeyboardInterrupt:
@@ -303,9 +342,7 @@ def _cmd_study(args):
     finally:
         if client is not None:
             client.close()
-    if not args.quiet:
-        print(page)
-    return 0
+    return 0  # quiet: the study is where --out says
 
 
 def build_parser():
@@ -356,8 +393,10 @@ def build_parser():
     p.add_argument("--parameter", "-p", default="gamma", metavar="NAME",
                    help="parameter name (default: gamma, the effective conicity)")
     values = defaults["cli.sweep_values"]
-    p.add_argument("--values", type=_values, default=_values(values),
-                   metavar="START:STOP:N|A,B,..", help=f"values (default: {values})")
+    p.add_argument("--values", type=_values, default=values,
+                   metavar="START:STOP:N|A,B,..",
+                   help=f"values: N from START to STOP, both included, or a list (default: "
+                        f"{values})")
     p.add_argument("--out", "-o", metavar="FILE.csv", help="write the table here "
                                                            "(default: print it as CSV)")
     p.add_argument("--plot", metavar="FILE.png", help="also draw critical speed versus value")
@@ -401,7 +440,9 @@ def build_parser():
                    help="carbody centre's position on the track at t = 0 [m] (default: 0, "
                         "or for a measured FILE.csv the last wheelset on its first point)")
     p.add_argument("--out", "-o", required=True, metavar="FILE.csv", help="CSV to write")
-    p.add_argument("--plot", metavar="FILE.png", help="also plot the outputs")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="also plot the outputs (default: those of --output, else the leading "
+                        "wheelset's y_w1 psi_w1 y_w1_ddot)")
     p.set_defaults(run=_cmd_simulate, outputs=(("out", "file"), ("plot", "figure")))
 
     p = commands.add_parser("ride", help="Sperling ride index on a track class",
@@ -440,7 +481,7 @@ def build_parser():
     track = defaults["study.track"]
     p.add_argument("--track", default=track, metavar="CLASS",
                    help=f"track class of the ride index and random input (default: {track})")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no output")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
     p.add_argument("--force", action="store_true",
                    help="write into a non-empty directory that is not an earlier report")
     p.set_defaults(run=_cmd_report)
@@ -462,7 +503,7 @@ def build_parser():
                        help="run on this dask.distributed scheduler (default: local processes)")
     where.add_argument("--workers", type=int, metavar="N",
                        help="number of local worker processes (default: the usable cores)")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar, no output")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
     p.set_defaults(run=_cmd_study)
     return parser
 
@@ -483,16 +524,26 @@ def _add_track(parser, default):
                         help="random profile seed (default: 0)")
 
 
-def _one_line_warnings(command):
-    """Show warnings as ``railss COMMAND: warning: ...``, one line each, on stderr."""
+def _one_line_warnings(prog):
+    """Show warnings as ``PROG: warning: ...``, one line each, on stderr."""
     def show(message, category, filename, lineno, file=None, line=None):
         text = " ".join(str(message).split())
-        print(f"railss {command}: warning: {text}", file=sys.stderr)
+        print(f"{prog}: warning: {text}", file=sys.stderr)
     return show
 
 
+@contextlib.contextmanager
+def one_line_warnings(prog):
+    """Within it, warnings are shown as the ``railss`` command shows them: ``PROG: warning:
+    ...``, one line each on stderr, no source line (for scripts: ``with
+    one_line_warnings("seed_figures.py"): ...``)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warnings(prog)
+        yield
+
+
 #: Failures a message explains: exit 1, one line, no traceback.
-EXPECTED = (VehicleError, ValueError, OSError)  # a ReportError is a ValueError too
+EXPECTED = (ValueError, OSError)  # a VehicleError and a ReportError are ValueErrors too
 
 
 def main(argv=None):
@@ -504,8 +555,7 @@ def main(argv=None):
         args.argv = argv
         command = args.command
         with contextlib.ExitStack() as stack:
-            stack.enter_context(warnings.catch_warnings())
-            warnings.showwarning = _one_line_warnings(command)
+            stack.enter_context(one_line_warnings(f"railss {command}"))
             if args.max_memory:
                 stack.enter_context(_memory_limit(args.max_memory))
             _check_outputs(args)
@@ -545,6 +595,7 @@ def _check_outputs(args):
 @contextlib.contextmanager
 def _memory_limit(size):
     """``--max-memory``: RAILSS_MAX_MEMORY for the duration of the command."""
+    from . import _validate
     before = os.environ.get("RAILSS_MAX_MEMORY")
     os.environ["RAILSS_MAX_MEMORY"] = size
     try:

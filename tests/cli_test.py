@@ -39,6 +39,22 @@ def test_printed_table_is_plainly_unstable(capsys):
     assert "vehicle note: Seed paper appendix as printed" in out
 
 
+def test_unstable_from_the_lowest_speed_says_so_then_lists_its_crossings(capsys):
+    """Unstable at v_min is a finding; the crossings further up follow it, and nothing says
+    there are none (issue 16: "no crossing in 1-150 m/s" above 8 crossings)."""
+    code, out, _ = run(capsys, "critical-speed", "--vehicle", "seed-printed")
+    _, json_out, _ = run(capsys, "critical-speed", "--vehicle", "seed-printed", "--json")
+    crossings = json.loads(json_out)["crossings"]
+    assert code == 0 and len(crossings) == 8
+    assert "no crossing" not in out and "no pole crosses" not in out
+    assert out.splitlines()[0].endswith(
+        "UNSTABLE already at the lowest speed searched, 1 m/s: a critical speed, if there is "
+        "one, lies below 1 m/s")
+    assert ("then 8 crossings of the imaginary axis in 1-150 m/s, at (m/s): 4.9 stabilising, "
+            "6.5 stabilising, 7.9 destabilising,") in out
+    assert out.index("crossings of the imaginary axis") < out.index("unstable between")
+
+
 def test_method_choice_and_the_grid_window(capsys):
     # The wide range: the exact method keeps the printed table's stable window, a 24-point grid
     # search (step 13 m/s) steps over it and says it is a search.
@@ -89,6 +105,61 @@ def test_help_lists_the_commands():
     done = subprocess.run([sys.executable, "-m", "railss.cli", "--help"], capture_output=True,
                           text=True)
     assert done.returncode == 0 and "critical-speed" in done.stdout
+
+
+def _strict_json(text):
+    """``text`` parsed as strict JSON: a bare NaN, Infinity or -Infinity fails the test."""
+    return json.loads(text, parse_constant=lambda constant: pytest.fail(
+        f"{constant} is not JSON"))
+
+
+@pytest.mark.parametrize("argv", [
+    ["conicity", "--amplitudes", "1:8:15"],  # NaN beyond flange contact
+    ["critical-speed", "--vehicle", "seed-printed"], ["critical-speed", "--v-max", "50"],
+    ["critical-speed", "--v-min", "70", "--method", "grid"],
+    ["modes", "--speed", "50", "--all"], ["ride", "--speed", "40"]])
+def test_every_json_output_is_strict(capsys, argv):
+    code, out, _ = run(capsys, *argv, "--json")
+    assert code == 0
+    _strict_json(out)
+
+
+def test_a_missing_conicity_is_null_with_its_reason(capsys):
+    code, out, _ = run(capsys, "conicity", "--amplitudes", "1:8:15", "--json")
+    rows = _strict_json(out)["table"]
+    missing = [row for row in rows if row["conicity"] is None]
+    assert code == 0 and [row["amplitude_mm"] for row in missing] == [6.5, 7.0, 7.5, 8.0]
+    assert all("flange contact" in row["note"] for row in missing)
+    assert all(row["note"] is None for row in rows if row["conicity"] is not None)
+
+
+HEAVY = ("numpy", "scipy", "pandas", "control", "matplotlib")
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["sweep", "--help"],
+                                  ["conicity", "--help"], ["report", "--help"]])
+def test_help_and_version_load_no_analysis(argv):
+    """``railss --help`` parses the command line before importing numpy, python-control or
+    matplotlib (issue 16); scripts/bench_cli.py times it."""
+    code = ("import sys\n"
+            f"sys.argv = ['railss', *{argv!r}]\n"
+            "from railss.cli import main\n"
+            "try:\n    main()\nexcept SystemExit as done:\n    assert done.code == 0, done\n"
+            "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in "
+            f"{HEAVY!r} or m.startswith('railss.'))), file=sys.stderr)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    loaded = done.stderr.split()
+    assert not [m for m in loaded if m.split(".")[0] in HEAVY], loaded
+    assert set(loaded) <= {"railss.cli", "railss.config", "railss._files"}, loaded
+
+
+def test_import_railss_loads_no_analysis():
+    code = ("import sys, railss\n"
+            f"print(' '.join(m for m in sys.modules if m.split('.')[0] in {HEAVY!r}))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.split()
+    assert loaded == []
 
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -200,5 +271,75 @@ def test_seed_figures_script_runs(tmp_path):
                            str(tmp_path)], capture_output=True, text=True,
                           cwd=Path(__file__).parents[1])
     assert done.returncode == 0, done.stderr
+    # warnings as the command line shows them (issue 16: a raw UnstableWarning and its line)
+    assert done.stderr.startswith("seed_figures.py: warning: simulation at "), done.stderr
+    assert all(line.startswith("seed_figures.py: warning: ")
+               for line in done.stderr.splitlines()) and "UnstableWarning" not in done.stderr
     for name in ("seed_figs_9_15.png", "seed_figs_16_18.png"):
         assert (tmp_path / name).read_bytes()[:8] == PNG
+
+
+def test_commands_that_write_files_print_nothing(capsys, monkeypatch, tmp_path):
+    """README: commands that write files print nothing on stdout (issue 16: report printed its
+    path); the report itself is replaced by a stand-in that only says where it wrote."""
+    import railss.report_html
+    monkeypatch.setattr(railss.report_html, "report",
+                        lambda vehicle, out, **kwargs: Path(out) / "report.html")
+    code, out, err = run(capsys, "report", "--out", str(tmp_path / "r"))
+    assert code == 0 and out == "" and err == ""
+
+
+@pytest.mark.parametrize("argv, values", [
+    (["sweep", "--values", "0.1:0.3:5"], [0.1, 0.15, 0.2, 0.25, 0.3]),
+    (["conicity", "--amplitudes", "1:3:5"], [1.0, 1.5, 2.0, 2.5, 3.0]),  # N values, like sweep
+    (["conicity"], [1.0 + 0.5 * k for k in range(15)]),  # the default, every 0.5 mm
+    (["report", "--time-speeds", "40:60:3"], [40.0, 50.0, 60.0])])
+def test_one_range_syntax_start_stop_n(argv, values):
+    from railss.cli import build_parser
+    parsed = build_parser().parse_args(argv)
+    got = parsed.values if argv[0] == "sweep" else (
+        parsed.amplitudes if argv[0] == "conicity" else parsed.time_speeds)
+    assert list(got) == pytest.approx(values)
+
+
+@pytest.mark.parametrize("argv, hint", [
+    (["sweep", "--values", "0.1:0.3:0.05"], "did you mean 0.1:0.3:5?"),
+    (["conicity", "--amplitudes", "1:8:0.5"], "did you mean 1:8:15?")])
+def test_a_step_where_n_is_expected_says_what_was_meant(capsys, argv, hint):
+    with pytest.raises(SystemExit) as exit_:
+        run(capsys, *argv)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "N must be a whole number of values" in err and hint in err
+
+
+def test_help_says_the_range_syntax(capsys):
+    for command in ("sweep", "conicity"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "START:STOP:N" in text and "from START to STOP, both included" in text
+
+
+def test_simulate_plots_the_wheelset_and_says_before_a_large_csv(capsys, monkeypatch,
+                                                                   tmp_path):
+    """issue 16: --plot drew carbody and bogie only; a 1.6 GB CSV was written without a word."""
+    import matplotlib.figure
+    import railss.cli
+    import railss.response_plot
+    drawn = []
+
+    def plot(result, outputs=None, **kwargs):
+        drawn.append(outputs)
+        return matplotlib.figure.Figure()
+
+    monkeypatch.setattr(railss.response_plot, "time_response_plot", plot)
+    monkeypatch.setattr(railss.cli, "LARGE_CSV", 300e3, raising=False)  # bytes: 0.5 s of 56 columns is more, of 6 less
+    code, out, err = run(capsys, "simulate", "--speed", "40", "--duration", "0.5", "--out",
+                         str(tmp_path / "t.csv"), "--plot", str(tmp_path / "t.png"))
+    assert code == 0 and out == "" and drawn == [["y_w1", "psi_w1", "y_w1_ddot"]]
+    assert err.startswith("railss simulate: warning: writing about ") and " MB to " in err
+    assert err.count("\n") == 1 and "--output NAME" in err
+    code, _, err = run(capsys, "simulate", "--speed", "40", "--duration", "0.5", "--output",
+                       "y_c", "--out", str(tmp_path / "c.csv"), "--plot",
+                       str(tmp_path / "c.png"))
+    assert code == 0 and drawn[-1] == ["y_c"] and err == ""
