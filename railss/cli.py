@@ -138,8 +138,11 @@ def _cmd_sweep(args):
 
 def _cmd_modes(args):
     from .stability import modes
+    from .stability.spectrum import zero_to_solver_accuracy
     result = modes(load_vehicle(args.vehicle), args.speed)
     table = result.to_pandas()
+    # rounding noise at a crossing (a damping ratio of 4e-17) is printed as the 0 it is
+    _, table["damping_ratio"] = zero_to_solver_accuracy(table["pole"], table["damping_ratio"])
     if not args.all:
         table = table[table["damping_ratio"] < 1.0]  # oscillatory modes only
     columns = ["frequency_hz", "damping_ratio", "label", "dominant", "dominant_share"]

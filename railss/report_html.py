@@ -50,6 +50,7 @@ from ._progress import progress_bar
 from .config import defaults
 from .response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
 from .contact import inclination_text
+from .stability.spectrum import zero_to_solver_accuracy
 from .study import StabilityStudy
 from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, PARAMETER_UNITS
 from .vehicle_file import load_vehicle, preset_names
@@ -262,32 +263,6 @@ def _frame(result):
     """A result's stand-alone DataFrame (``to_pandas()``: context as constant columns), or the
     DataFrame given."""
     return result.to_pandas() if hasattr(result, "to_pandas") else result
-
-
-#: A real part below this fraction of the largest |pole| of a table is zero to the
-#: eigensolver's accuracy (its error is a few machine epsilons of the matrix's norm, which
-#: the largest |pole| bounds from below).
-SOLVER_RTOL = 1e-10
-
-
-def zero_to_solver_accuracy(poles, damping, scale=None):
-    """The poles and damping ratios of one speed's modes, with real parts and damping ratios
-    that are zero to the eigensolver's accuracy (``|Re s| <= SOLVER_RTOL * scale``, ``scale``
-    [1/s] by default the largest ``|s|`` given: give the whole spectrum's when showing a
-    part of it) set to
-    exactly 0 (``+0.0``): at a crossing of the imaginary axis the solver gives rounding noise
-    such as a damping ratio of 4.4e-17, which a table should print as 0.
-
-    Returns ``(poles, damping)`` as new arrays (complex [1/s], [-]); only for display, the
-    data files keep the solver's numbers.
-    """
-    poles = np.asarray(poles, dtype=complex)
-    damping = np.asarray(damping, dtype=float)
-    if scale is None:
-        scale = np.abs(poles).max() if poles.size else 0.0
-    noise = np.abs(poles.real) <= SOLVER_RTOL * scale
-    return (np.where(noise, 0.0 + 1j * poles.imag, poles),
-            np.where(noise, 0.0, damping))
 
 
 def _mode_tables(results):

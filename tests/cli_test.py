@@ -343,3 +343,17 @@ def test_simulate_plots_the_wheelset_and_says_before_a_large_csv(capsys, monkeyp
                        "y_c", "--out", str(tmp_path / "c.csv"), "--plot",
                        str(tmp_path / "c.png"))
     assert code == 0 and drawn[-1] == ["y_c"] and err == ""
+
+
+def test_modes_at_the_critical_speed_print_zero_damping_not_rounding_noise(capsys):
+    """Issue 16 item 16: at the crossing the solver's damping ratio of the crossing pole is
+    rounding noise (about 1e-17); `railss modes` prints it as 0, in text and JSON."""
+    import railss
+
+    speed = railss.critical_speed("seed").speed
+    code, out, _ = run(capsys, "modes", "--speed", repr(speed), "--json")
+    rows = json.loads(out)
+    crossing = min(rows, key=lambda row: abs(row["damping_ratio"]))
+    assert code == 0 and crossing["damping_ratio"] == 0.0
+    code, out, _ = run(capsys, "modes", "--speed", repr(speed))
+    assert "e-1" not in out  # no 4.4e-17 in the table

@@ -31,7 +31,7 @@ from ..model import linear_model
 
 __all__ = ["RTOL", "FLOOR", "poles", "growth_rate", "is_stable", "damping_ratio",
            "origin_floor", "model_floor", "max_growth", "off_axis_growth", "growth_at",
-           "unstable_count", "eigenpairs"]
+           "unstable_count", "eigenpairs", "SOLVER_RTOL", "zero_to_solver_accuracy"]
 
 #: A pole is unstable when Re(s) > RTOL * |s|: a damping ratio below -RTOL.
 RTOL = 1e-8
@@ -215,3 +215,29 @@ def unstable_count(model, speeds):
 def eigenpairs(model, v):
     """Eigenvalues and eigenvectors of A(v) at a scalar speed [m/s]."""
     return np.linalg.eig(model.state_matrix(v))
+
+
+#: A real part below this fraction of the largest |pole| of a table is zero to the
+#: eigensolver's accuracy (its error is a few machine epsilons of the matrix's norm, which
+#: the largest |pole| bounds from below).
+SOLVER_RTOL = 1e-10
+
+
+def zero_to_solver_accuracy(poles, damping, scale=None):
+    """The poles and damping ratios of one speed's modes, with real parts and damping ratios
+    that are zero to the eigensolver's accuracy (``|Re s| <= SOLVER_RTOL * scale``, ``scale``
+    [1/s] by default the largest ``|s|`` given: give the whole spectrum's when showing a
+    part of it) set to
+    exactly 0 (``+0.0``): at a crossing of the imaginary axis the solver gives rounding noise
+    such as a damping ratio of 4.4e-17, which a table should print as 0.
+
+    Returns ``(poles, damping)`` as new arrays (complex [1/s], [-]); only for display, the
+    data files keep the solver's numbers.
+    """
+    poles = np.asarray(poles, dtype=complex)
+    damping = np.asarray(damping, dtype=float)
+    if scale is None:
+        scale = np.abs(poles).max() if poles.size else 0.0
+    noise = np.abs(poles.real) <= SOLVER_RTOL * scale
+    return (np.where(noise, 0.0 + 1j * poles.imag, poles),
+            np.where(noise, 0.0, damping))
