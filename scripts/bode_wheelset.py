@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from railss import response_plot  # noqa: E402
+from railss.cli import one_line_warnings  # noqa: E402
 
 
 def main(argv=None):
@@ -28,4 +29,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    with one_line_warnings("bode_wheelset.py"):  # warnings as the railss command shows them
+        main()

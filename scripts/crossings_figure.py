@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 
 import railss  # noqa: E402
 from railss.stability_plot import pole_locus_plot  # noqa: E402
+from railss.cli import one_line_warnings  # noqa: E402
 
 DEFAULT = Path(__file__).resolve().parents[1] / "docs" / "crossings_on_root_locus.png"
 
@@ -45,4 +46,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    with one_line_warnings("crossings_figure.py"):  # warnings as the railss command shows them
+        main()

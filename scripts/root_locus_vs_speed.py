@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 
 import railss  # noqa: E402
 from railss.stability_plot import pole_locus_plot  # noqa: E402
+from railss.cli import one_line_warnings  # noqa: E402
 
 
 def main(argv=None):
@@ -43,4 +44,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    with one_line_warnings("root_locus_vs_speed.py"):  # warnings as the railss command shows them
+        main()

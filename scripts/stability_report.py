@@ -21,6 +21,7 @@ import numpy as np
 
 import railss
 from railss.stability import modes
+from railss.cli import one_line_warnings
 
 
 def speeds_argument(text):
@@ -78,4 +79,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    with one_line_warnings("stability_report.py"):  # warnings as the railss command shows them
+        sys.exit(main())

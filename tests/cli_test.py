@@ -357,3 +357,13 @@ def test_modes_at_the_critical_speed_print_zero_damping_not_rounding_noise(capsy
     assert code == 0 and crossing["damping_ratio"] == 0.0
     code, out, _ = run(capsys, "modes", "--speed", repr(speed))
     assert "e-1" not in out  # no 4.4e-17 in the table
+
+
+@pytest.mark.parametrize("script", sorted(
+    p.name for p in (Path(__file__).parent.parent / "scripts").glob("*.py")
+    if not p.name.startswith("bench_")))
+def test_every_example_script_shows_warnings_as_the_command_does(script):
+    """Issue 16 item 14: an example script's warnings are one line, ``SCRIPT: warning: ...``,
+    as the railss command shows them: its run sits inside railss.cli.one_line_warnings."""
+    text = (Path(__file__).parent.parent / "scripts" / script).read_text(encoding="utf-8")
+    assert f'one_line_warnings("{script}")' in text
