@@ -427,13 +427,20 @@ def _ride(results):
     from .track import track_psd
 
     note = getattr(track_psd(study.track), "note", "") or ""
+    # A linear response means nothing where the wheelset would run into its flange: say so
+    # where three standard deviations of its lateral motion pass the flange clearance.
+    low, high, source = response_plot.flange_clearance(results.contact_geometry)
+    clearance_mm = 1e3 * min(-low, high)
+    beyond = 3 * frame["rms_wheelset_lateral_mm"] > clearance_mm
+    comment = np.where(beyond, f"3 x RMS beyond the flange ({source}): the linear model does "
+                               f"not hold here, the nonlinear one applies", "")
     shown = pd.DataFrame({
         "speed [m/s]": frame["speed"], "speed [km/h]": frame["speed_kmh"],
         "Wz, carbody centre": frame["ride_index"],
         "Wz, over bogie 1": frame["ride_index_over_bogie"],
         "RMS carbody lateral acceleration [m/s^2]": frame["rms_carbody_acceleration"],
         "RMS wheelset 1 lateral [mm]": frame["rms_wheelset_lateral_mm"],
-        "status": frame["status"]})
+        "status": frame["status"], "comment": comment})
     return _Section("ride", f"Ride index on track {study.track}", [
         _Text("ride", {"track": study.track, "note": note}),
         _Table("ride_index", f"Ride index on track {study.track}", frame, shown)])

@@ -666,3 +666,16 @@ def test_time_responses_draw_the_flange_clearance_and_say_where_it_is_exceeded(
     assert "typical flange clearance of \u00b17 mm, assumed" in text
     for v in results.time_speeds:  # the canned y_w1 is sin(v t) [m]: beyond 7 mm everywhere
         assert f"{v:.4g} m/s (y_w1 from" in text, v
+
+
+def test_the_ride_table_says_where_the_wheelset_would_reach_its_flange():
+    """Issue 16 item 18: 20.8 mm RMS of wheelset displacement is not a 'stable' ride without
+    comment: where 3 x RMS passes the flange clearance (7 mm typical without a pair) the
+    table says that the linear model does not hold there."""
+    results = canned()
+    ride = results.ride.assign(rms_wheelset_lateral_mm=[1.5, 20.8])
+    section = dict(report_html.SECTIONS)["ride"](dataclasses.replace(results, ride=ride))
+    table = next(part for part in section.parts if getattr(part, "shown", None) is not None)
+    comments = table.shown["comment"].tolist()
+    assert comments[0] == "" and "linear model does not hold" in comments[1]
+    assert "typical flange clearance" in comments[1]
