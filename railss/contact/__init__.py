@@ -6,8 +6,8 @@ inclination and a wheelset's flange-back distance, with the methods docs/contact
 One module per job, each importing only those listed before it:
 
 - :mod:`.pair`: :data:`PAIR_DEFAULTS`, a read-only view of the wheel/rail pair's default
-  settings (the ``contact.*`` keys of :data:`railss.defaults`), and :mod:`.checks`, the check
-  of arrays of numbers (both import nothing of the package);
+  settings (the ``contact.*`` keys of :data:`railss.defaults`; it imports nothing of the
+  package);
 - :mod:`.profiles`: :func:`wheel_profile`, :func:`rail_profile` (S1002, 60E1, 54E1, cones, a
   knife edge), :func:`read_profile_csv` (section 1);
 - :mod:`.geometry`: :func:`contact_geometry`, rigid contact at the minimum vertical gap over a

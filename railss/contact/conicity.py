@@ -15,7 +15,6 @@ import pandas as pd
 from scipy import special
 
 from .. import _validate
-from .checks import number_array
 from .._results import ResultTable
 from .geometry import ContactGeometry
 
@@ -101,7 +100,7 @@ def _geometry_arrays(geometry):
                   float(_column_value(geometry, "y_flange_high", math.inf)))
         return y, dr, limits, _column_value(geometry, "e0"), _column_value(geometry, "r0")
     try:
-        y, dr = (number_array(a, "y, delta_r", "m").ravel() for a in geometry)
+        y, dr = (_validate.array(a, "y, delta_r", "m", finite=False).ravel() for a in geometry)
     except (TypeError, ValueError):
         raise ValueError("geometry must be a contact_geometry table or a pair of arrays "
                          "(y, delta_r) [m]") from None
@@ -195,7 +194,7 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
         band's middle (docs/contact.md section 3).
     """
     y, dr, (flange_lo, flange_hi), e0, r0 = _geometry_arrays(geometry)
-    amplitudes = np.atleast_1d(number_array(amplitudes, "amplitudes", "m"))
+    amplitudes = np.atleast_1d(_validate.array(amplitudes, "amplitudes", "m", finite=False))
     if not np.all(np.isfinite(amplitudes)) or np.any(amplitudes <= 0):
         raise ValueError("amplitudes must be finite and > 0 [m]")
     if np.any(amplitudes > 0.1):

@@ -12,7 +12,6 @@ import numpy as np
 from scipy import optimize, special
 
 from .. import _validate
-from .checks import number_array
 from .pair import setting
 from .profiles import rail_profile, wheel_profile
 
@@ -36,7 +35,7 @@ def _load(Q):
     """The normal load(s) [N] as a float array: numbers only (no bools, no strings)."""
     if np.ndim(Q) == 0:
         return np.asarray(_validate.number(Q, "normal load Q", "N", finite=False))
-    return number_array(Q, "normal load Q", "N")
+    return _validate.array(Q, "normal load Q", "N", finite=False)
 
 
 def hertz_ellipse(Q, A, B, E=None, nu=None):

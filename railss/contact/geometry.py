@@ -13,7 +13,6 @@ import numpy as np
 import pandas as pd
 
 from .. import _validate
-from .checks import number_array
 from .pair import setting
 from .._results import ResultTable
 from .profiles import parse_inclination, rail_profile, wheel_profile
@@ -344,7 +343,7 @@ def contact_geometry(wheel, rail, gauge=None, inclination=None, flange_back=None
     if y is None:
         y = np.round(np.linspace(-0.01, 0.01, 1001), 12)
     else:
-        y = number_array(y, "y (lateral displacements)", "m").ravel()
+        y = _validate.array(y, "y (lateral displacements)", "m", finite=False).ravel()
     if y.size == 0 or not np.all(np.isfinite(y)):
         raise ValueError("y must be a non-empty array of finite lateral displacements [m]")
     if np.any(np.abs(y) > 0.1):
