@@ -11,9 +11,10 @@ contact, parameter-study and Sobol' results; it is not exported from ``railss``.
 import dataclasses
 import typing
 
+import numpy as np
 import pandas as pd
 
-__all__ = ["ResultTable"]
+__all__ = ["ResultTable", "context_value"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -48,3 +49,18 @@ class ResultTable:
         for key in self.CONTEXT:
             table[key] = getattr(self, key)
         return table
+
+
+def context_value(result, name, default=None):
+    """What a result is about: its attribute ``name``, or, for a DataFrame (a result's
+    ``to_pandas()``, or such a table read back from CSV), the one value of its constant column
+    ``name``; else ``default``. The plots read their labels this way from either form."""
+    if isinstance(result, pd.DataFrame):
+        if name in result.columns:
+            values = pd.unique(result[name].dropna())
+            if len(values) == 1:
+                value = values[0]
+                return value.item() if isinstance(value, np.generic) else value
+        return default
+    value = getattr(result, name, None)
+    return default if value is None else value

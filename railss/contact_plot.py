@@ -6,13 +6,13 @@ computes nothing a user could not get from them; each takes ``ax=`` and returns 
 Figure. docs/contact.md shows what each plot is for.
 """
 
-import math
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from ._plotting import figure_and_axes
+from ._results import context_value
 from .contact import inclination_text
 
 __all__ = ["contact_geometry_plot", "equivalent_conicity_plot", "critical_speed_amplitude_plot",
@@ -22,25 +22,14 @@ MM = 1e3  # mm per m
 KMH = 3.6  # km/h per m/s
 
 
-def _context(result, name):
-    """A result's set-up ``name``: its attribute, or a DataFrame's constant column (a
-    ``to_pandas()`` frame read back from CSV); None when it has neither."""
-    if isinstance(result, pd.DataFrame):
-        if name in result.columns and len(result):
-            value = result[name].iloc[0]
-            return None if isinstance(value, float) and math.isnan(value) else value
-        return None
-    return getattr(result, name, None)
-
-
 def _setup(result):
     """``S1002 / 60E1 1:40, gauge 1435 mm, flange-back 1360 mm``, as far as it is known."""
-    wheel, rail = _context(result, "wheel"), _context(result, "rail")
+    wheel, rail = context_value(result, "wheel"), context_value(result, "rail")
     pair = f"{wheel or '?'} / {rail or '?'}"
-    inclination = _context(result, "inclination")
+    inclination = context_value(result, "inclination")
     if inclination is not None:
         pair += f" {inclination_text(inclination)}"
-    gauge, flange_back = _context(result, "gauge"), _context(result, "flange_back")
+    gauge, flange_back = context_value(result, "gauge"), context_value(result, "flange_back")
     if gauge is not None and flange_back is not None:
         pair += f", gauge {gauge * MM:g} mm, flange-back {flange_back * MM:g} mm"
     return pair
@@ -126,7 +115,7 @@ def equivalent_conicity_plot(conicity, ax=None):
     ax.set_xlabel("wheelset lateral amplitude [mm]")
     ax.set_ylabel(r"equivalent conicity $\tan\gamma_e$ [-]")
     title = "equivalent conicity"
-    if _context(conicity, "wheel") is not None:
+    if context_value(conicity, "wheel") is not None:
         title += f": {_setup(conicity)}"
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
@@ -200,7 +189,7 @@ def profile_plot(*profiles, ax=None):
     for profile in profiles:
         points = profile if isinstance(profile, pd.DataFrame) else profile.to_pandas()
         ax.plot(points["y"].to_numpy() * MM, points["z"].to_numpy() * MM,
-                label=f"{_context(points, 'name')} ({_context(points, 'kind')})")
+                label=f"{context_value(points, 'name')} ({context_value(points, 'kind')})")
     ax.set_xlabel("lateral position [mm] (+ towards the field side)")
     ax.set_ylabel("height [mm]")
     ax.set_aspect("equal")

@@ -19,6 +19,7 @@ from matplotlib.patches import Patch
 
 from . import stability
 from ._plotting import figure_and_axes
+from ._results import context_value
 from .stability import damping_ratio
 from .vehicle_file import load_vehicle
 
@@ -302,7 +303,8 @@ def pole_map_plot(modes, v=None, ax=None, labels=3, **kwargs):
             raise TypeError("pole_map_plot: give the modes (railss.modes) or a vehicle and "
                             "a speed v [m/s]")
         table = stability.modes(load_vehicle(modes), v).to_pandas()
-    name, speed = _context(table, "vehicle", ""), float(_context(table, "speed", math.nan))
+    name = context_value(table, "vehicle", "")
+    speed = float(context_value(table, "speed", math.nan))
     upper = _complex(table["pole"])
     values = np.concatenate([upper, upper[upper.imag > 0].conj()])
     data = control.PoleZeroData(values, np.array([], dtype=complex),
@@ -440,10 +442,10 @@ def critical_speed_plot(result, ax=None):
             raise ValueError("critical_speed_plot: give a CriticalSpeed (railss.critical_speed)"
                              ", the crossings of railss.hopf_crossings or their to_pandas(); "
                              f"got a table with columns {list(table.columns)}")
-        vehicle, method = _context(table, "vehicle", ""), _context(table, "method", "")
+        vehicle, method = context_value(table, "vehicle", ""), context_value(table, "method", "")
         speeds = table["speed"].to_numpy(float)
-        v_min = float(_context(table, "v_min", speeds.min() if len(speeds) else 0.0))
-        v_max = float(_context(table, "v_max", speeds.max() if len(speeds) else 1.0))
+        v_min = float(context_value(table, "v_min", speeds.min() if len(speeds) else 0.0))
+        v_max = float(context_value(table, "v_max", speeds.max() if len(speeds) else 1.0))
         intervals = None
     fig, ax = figure_and_axes(ax, (9.5, 5.5))
     handles = []
@@ -506,17 +508,6 @@ def critical_speed_plot(result, ax=None):
     return fig
 
 
-def _context(table, key, default=None):
-    """What a table is about: its constant column ``key`` (a result's ``to_pandas()``, or
-    such a table read back from CSV), else ``default``."""
-    if key in table.columns:
-        values = pd.unique(table[key].dropna())
-        if len(values) == 1:
-            value = values[0]
-            return value.item() if isinstance(value, np.generic) else value
-    return default
-
-
 def critical_speed_sweep_plot(sweep, ax=None):
     """Critical speed versus a parameter (the seed paper's section 5 study: conicity).
 
@@ -536,21 +527,21 @@ def critical_speed_sweep_plot(sweep, ax=None):
     """
     sweep = _frame(sweep)
     fig, ax = figure_and_axes(ax, (8.0, 5.5))
-    parameter, unit = _context(sweep, "parameter", "value"), _context(sweep, "unit", "")
+    parameter, unit = context_value(sweep, "parameter", "value"), context_value(sweep, "unit", "")
     critical = sweep[sweep.status == "critical"]
     ax.plot(critical.value, critical.critical_speed, color="0.5", linewidth=1.0, zorder=1)
     for k, (mode, rows) in enumerate(critical.groupby("mode", sort=False)):
         ax.plot(rows.value, rows.critical_speed, "o", color=f"C{k}", markersize=5,
                 label=f"crossing mode: {mode}")
     for status, marker, where in (("stable", "^", "v_max"), ("unstable", "v", "v_min")):
-        rows, at = sweep[sweep.status == status], _context(sweep, where)
+        rows, at = sweep[sweep.status == status], context_value(sweep, where)
         if len(rows) and at is not None:
             ax.plot(rows.value, np.full(len(rows), at), marker, color="0.3",
                     linestyle="", label=f"{status} over the whole range")
-    ax.set_xlabel(f"{_context(sweep, 'description', '')} {parameter} [{unit}]".strip())
+    ax.set_xlabel(f"{context_value(sweep, 'description', '')} {parameter} [{unit}]".strip())
     ax.set_ylabel("critical speed [m/s]")
     _kmh(ax, "y", "critical speed")
-    ax.set_title(f"{_context(sweep, 'vehicle', '')}: linear critical speed versus {parameter}")
+    ax.set_title(f"{context_value(sweep, 'vehicle', '')}: linear critical speed versus {parameter}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=9)
     return fig
@@ -666,7 +657,7 @@ def sensitivity_plot(table, ax=None, top=12):
         ax.text(max(m, p) + 0.04 * reach, y, f"{s:+.3f}", va="center", fontsize=8)
     ax.set_xlim(-1.25 * reach, 1.25 * reach)
     ax.set_xlabel("change of the critical speed [%]")
-    ax.set_title(f"{_context(table, 'vehicle', '')}: sensitivity of the critical speed "
+    ax.set_title(f"{context_value(table, 'vehicle', '')}: sensitivity of the critical speed "
                  f"v_cr = {_speed_text(base)}\nnumbers: elasticity (relative change of v_cr per "
                  "relative change of the parameter)", fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
@@ -676,8 +667,8 @@ def sensitivity_plot(table, ax=None, top=12):
 
 def _sensitivity_context(table):
     """``(baseline critical speed [m/s], relative step [-])`` of a sensitivity table."""
-    base = _context(table, "base_critical_speed")
-    step = _context(table, "rel_step")
+    base = context_value(table, "base_critical_speed")
+    step = context_value(table, "rel_step")
     rows = table.dropna(subset=["critical_speed_minus", "critical_speed_plus", "sensitivity"])
     rows = rows[rows.sensitivity != 0]
     spread = (rows.critical_speed_plus - rows.critical_speed_minus) / (2 * rows.sensitivity)

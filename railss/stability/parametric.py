@@ -22,7 +22,7 @@ from ..vehicle import PARAMETER_GROUPS, PARAMETER_UNITS, parameter_names
 from ..vehicle_file import load_vehicle
 from .critical import critical_speed
 from .spectrum import damping_ratio, max_growth, origin_floor
-from .._results import ResultTable
+from .._results import ResultTable, context_value
 
 __all__ = ["CriticalSpeedSweep", "AmplitudeSweep", "StabilityMap", "SensitivityTable",
            "critical_speed_sweep", "critical_speed_amplitude", "stability_map",
@@ -508,14 +508,10 @@ class AmplitudeSweep(ResultTable):
 
 
 def _profile_name(conicity, key):
-    """``wheel`` or ``rail`` of an equivalent-conicity result (its attribute), or the constant
-    column of such a result's frame read back from CSV; else None."""
-    if isinstance(conicity, pd.DataFrame):
-        if key in conicity.columns and conicity[key].nunique() == 1:
-            return str(conicity[key].iloc[0])
-        return None
-    value = getattr(conicity, key, None)
-    return value if isinstance(value, str) else None
+    """``wheel`` or ``rail`` of an equivalent-conicity result or of its frame read back from
+    CSV (:func:`railss._results.context_value`), as text; else None."""
+    value = context_value(conicity, key)
+    return None if value is None else str(value)
 
 
 def critical_speed_amplitude(vehicle, conicity, progress=False, **kwargs):
