@@ -166,6 +166,7 @@ def eigenpair_labels(model, values, vectors):
 def _mode_rows(model, values, vectors):
     """Label and energy-share summary of each eigenpair (one speed)."""
     shares = _energy_shares(model, vectors)
+    labels = eigenpair_labels(model, values, vectors)  # from the same shares, once
     table = _coordinate_index(model.coordinates)
     rows = []
     for k, pole in enumerate(values):
@@ -173,8 +174,7 @@ def _mode_rows(model, values, vectors):
         groups = {g: sum(share[i].sum() for (gg, _, _), i in table.items() if gg == g)
                   for g in _BODY_GROUPS.values()}
         top = int(np.argmax(share))
-        label = eigenpair_label(model, values, vectors, k)
-        rows.append({"pole": pole, "label": label,
+        rows.append({"pole": pole, "label": labels[k],
                      **{f"share_{g}": float(s) for g, s in groups.items()},
                      "dominant": model.coordinates[top], "dominant_share": float(share[top])})
     return rows
