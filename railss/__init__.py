@@ -23,7 +23,8 @@ import importlib
 _API = {
     "vehicle": ("Vehicle", "VehicleError"),
     "vehicle_file": ("load_vehicle", "preset_names", "vehicle_from_dict"),
-    "model": ("LinearModel", "linear_model", "state_space"),
+    "model": ("LinearModel", "linear_model", "state_space", "nonlinear_system",
+              "creep_saturation"),
     "stability": ("poles", "growth_rate", "is_stable", "pole_locus", "modes", "critical_speed",
                   "hopf_crossings", "critical_speed_sweep", "stability_map", "solve_parameter",
                   "sensitivity", "critical_speed_amplitude", "CriticalSpeed", "PoleLocus",
@@ -31,7 +32,7 @@ _API = {
     "track": ("periodic_profile", "random_profile", "read_profile", "track_psd",
               "wheelset_inputs"),
     "response": ("frequency_response", "simulate", "rms_response", "ride_index",
-                 "sperling_index", "UnstableWarning"),
+                 "sperling_index", "UnstableWarning", "simulate_nonlinear", "DerailmentError"),
     "contact": ("wheel_profile", "rail_profile", "read_profile_csv", "contact_geometry",
                 "equivalent_conicity", "hertz_ellipse", "kalker_coefficients",
                 "creep_coefficients", "contact_parameters"),

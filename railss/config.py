@@ -39,6 +39,10 @@ Keys are ``"topic.name"``:
     The default time step of :func:`railss.simulate` (:func:`railss.response.default_dt`):
     ``samples_per_wavelength``, samples per period of the shortest track wavelength, and
     ``pole_step``, the largest step in time constants ``1/|p|`` of the fastest pole.
+``nonlinear.*``
+    The nonlinear vehicle's simulation (:func:`railss.simulate_nonlinear`, docs/nonlinear.md
+    "Simulation"): ``method``, ``rtol``, ``atol`` of scipy's ``solve_ivp``, and
+    ``derailment`` [m], how far beyond its flange clearance a wheelset has climbed the rail.
 ``sobol.*``
     The confidence intervals of :func:`railss.sobol_indices` and :func:`railss.sobol_analysis`:
     ``conf_level`` [-] and ``num_resamples`` (bootstrap resamples).
@@ -106,6 +110,12 @@ _DEFAULTS = {
     "simulate.samples_per_wavelength": 40,
     "simulate.pole_step": 0.5,
 
+    # the nonlinear vehicle's simulation (docs/nonlinear.md "Simulation"): scipy's solve_ivp
+    # method and tolerances, and how far beyond its flange clearance a wheelset has derailed
+    "nonlinear.method": "LSODA",
+    "nonlinear.rtol": 1e-6,
+    "nonlinear.atol": 1e-9,
+    "nonlinear.derailment": 0.02,
     "sobol.conf_level": 0.95,
     "sobol.num_resamples": 200,
 

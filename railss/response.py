@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy import linalg
 
-from . import _dense, _validate
+from . import _dense, _progress, _validate
 from .config import defaults
 from .model import linear_model, state_space
 from .stability import growth_rate, poles
@@ -31,7 +31,7 @@ from .vehicle_file import load_vehicle
 
 __all__ = ["frequency_response", "simulate", "default_dt", "rms_response", "ride_index",
            "sperling_weight", "sperling_index", "track_delays", "UnstableWarning",
-           "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS"]
+           "WHEELSET_OUTPUTS", "CARBODY_OUTPUTS", "simulate_nonlinear", "DerailmentError"]
 
 #: The wheelset's responses of the report and the default Bode plot: lateral, yaw, lateral
 #: acceleration of wheelset 1.
@@ -82,9 +82,9 @@ def track_delays(vehicle, v):
     return (positions[0] - positions) / _validate.speed(v)
 
 
-def _output_rows(sys, outputs):
-    """Indices of named outputs of a state space (all when None), with a did-you-mean error."""
-    names = list(sys.output_labels)
+def _output_rows(names, outputs):
+    """Indices of named outputs among ``names`` (all when None), with a did-you-mean error."""
+    names = list(names)
     if outputs is None:
         return list(range(len(names))), names
     if isinstance(outputs, str):
@@ -181,7 +181,7 @@ def frequency_response(vehicle, v, omega, track=True, outputs=None):
     """
     sys = state_space(vehicle, v)
     omega = _check_omega(omega)
-    rows, names = _output_rows(sys, outputs)
+    rows, names = _output_rows(sys.output_labels, outputs)
     _validate.check_size("the frequency response", omega.size,
                          16 * len(rows) * (1 if track else sys.ninputs), hint="fewer frequencies",
                          items="frequencies")
@@ -256,13 +256,14 @@ def _check_dt(v, profile, dt, pole):
             f"{_default_dt(v, profile, pole):.3g} s", stacklevel=3)
 
 
-def _initial_state(sys, initial_state):
-    n = sys.nstates
+def _initial_state(names, initial_state):
+    """The state at t = 0 from an array or a dict of state ``names`` (default zero)."""
+    names = list(names)
+    n = len(names)
     if initial_state is None:
         return np.zeros(n)
     if isinstance(initial_state, dict):
         x0 = np.zeros(n)
-        names = list(sys.state_labels)
         for name, value in initial_state.items():
             if name not in names:
                 raise ValueError(f"unknown state {name!r}{_validate.suggest(str(name), names)}")
@@ -368,13 +369,13 @@ def simulate(vehicle, v, profile, duration, dt=None, outputs=None, initial_state
                          + 8 * (full.noutputs if outputs is None else len(outputs)),
                          hint="a shorter duration or a longer dt", items="time steps")
     growth = _warn_unstable(vehicle, v, "simulation")
-    rows, names = _output_rows(full, outputs)
+    rows, names = _output_rows(full.output_labels, outputs)
     sys = control.ss(full.A, full.B, full.C[rows], full.D[rows], states=full.state_labels,
                      inputs=full.input_labels, outputs=names, name=full.name)
     t = np.arange(n_steps) * dt
     u = wheelset_inputs(vehicle, profile, v, t, x_start=x_start)
     with _dense.single_threaded_blas(), np.errstate(over="ignore", invalid="ignore"):
-        result = _forced_response(sys, t, u, _initial_state(sys, initial_state))
+        result = _forced_response(sys, t, u, _initial_state(sys.state_labels, initial_state))
     _check_finite(result, v, growth)
     result.title = f"Forced response for {sys.name} at {v:g} m/s"  # the response's own speed
     return result
@@ -534,7 +535,7 @@ def rms_response(vehicle, v, psd, outputs=None, band=None):
         callable returning a negative, NaN or infinite value (the wavenumber named).
     """
     sys = state_space(vehicle, v)
-    rows, names = _output_rows(sys, outputs)
+    rows, names = _output_rows(sys.output_labels, outputs)
     mean_square = _mean_square(vehicle, v, sys, psd, band, np.eye(sys.noutputs)[rows])
     return pd.Series(np.sqrt(mean_square), index=names, name="rms")
 
@@ -667,3 +668,248 @@ def ride_index(vehicle, v, psd, x=0.0, z=0.0, band=None):
                             weight=lambda f: sperling_weight(f) ** 2,  # (m/s^2)^2
                             who="ride_index")
     return float(_sperling(weighted[0]))
+
+
+class DerailmentError(ValueError):
+    """A wheelset of the nonlinear vehicle went beyond its flange clearance by more than
+    ``defaults["nonlinear.derailment"]``: the wheel has climbed the rail, and the simulation
+    stops there (docs/nonlinear.md "Simulation"). Derailment is not a result."""
+
+
+def _speed_signal(v, t):
+    """The speed [m/s] at the times ``t``: ``v`` a number or a function of time."""
+    if not callable(v):
+        return np.full(t.size, _validate.speed(v))
+    try:
+        values = np.asarray(v(t), dtype=float)
+        if values.shape != t.shape:
+            values = np.array([float(v(time)) for time in t])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"v must be a speed [m/s] or a function of time t [s] giving one; "
+                         f"v(t) failed: {error}") from None
+    bad = ~(np.isfinite(values) & (values > 0))
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ValueError(f"v(t) must be a finite speed > 0 m/s at every time; v({t[k]:g}) = "
+                         f"{values[k]!r}")
+    return values
+
+
+def _nonlinear_dt(vehicle, speed, profile, duration):
+    """The output step of :func:`simulate_nonlinear`: :func:`default_dt` at the top speed,
+    shrunk to end exactly at ``duration`` (the solver's own steps adapt)."""
+    top = float(speed.max())
+    pole = _fastest_pole(vehicle, top)
+    steps = math.ceil(duration / _default_dt(top, profile, pole) * (1 - 1e-12))
+    return duration / steps
+
+
+def _ivp_options(method, rtol, atol):
+    method = defaults["nonlinear.method"] if method is None else method
+    if method not in _IVP_METHODS:
+        raise ValueError(f"unknown method {method!r}{_validate.suggest(str(method), _IVP_METHODS)}"
+                         f" (scipy's solve_ivp: {', '.join(_IVP_METHODS)})")
+    rtol = _validate.number(defaults["nonlinear.rtol"] if rtol is None else rtol, "rtol",
+                            positive=True)
+    atol = _validate.number(defaults["nonlinear.atol"] if atol is None else atol, "atol",
+                            positive=True)
+    return method, rtol, atol
+
+
+#: solve_ivp's methods; the implicit ones get the model's exact Jacobian.
+_IVP_METHODS = ("LSODA", "Radau", "BDF", "RK45", "DOP853", "RK23")
+
+
+class _Signals:
+    """The speed and the track irregularity under each wheelset, linear between the samples of
+    a uniform time grid (as :func:`simulate`'s inputs), read fast at any time."""
+
+    def __init__(self, t, speed, eta):
+        self.t0, self.step, self.last = t[0], t[1] - t[0], t.size - 2
+        self.speed, self.eta = speed, eta
+        # a constant speed on a perfect track: nothing to interpolate (the common case)
+        self.constant = ((np.zeros(eta.shape[0]), float(speed[0]))
+                         if not eta.any() and np.all(speed == speed[0]) else None)
+
+    def __call__(self, time):
+        if self.constant is not None:
+            return self.constant
+        where = (time - self.t0) / self.step
+        k = min(max(int(where), 0), self.last)
+        w = where - k
+        return ((1.0 - w) * self.eta[:, k] + w * self.eta[:, k + 1],
+                (1.0 - w) * self.speed[k] + w * self.speed[k + 1])
+
+
+def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=None,
+               segment=None):
+    """solve_ivp of the nonlinear model, the states at every time of the grid ``t``; in
+    segments of ``segment`` seconds when a progress bar is shown or ``stop(states, k)`` (the
+    states up to grid index ``k``) may end the run early. Returns ``(states, k_end)``."""
+    from scipy.integrate import solve_ivp  # noqa: E402  (scipy.integrate: simulation only)
+
+    def rhs(time, x):
+        eta, v = signals(time)
+        return model.rhs(x, eta, v)
+
+    def jac(time, x):
+        eta, v = signals(time)
+        return model.state_jacobian(x, eta, v)[0]
+
+    options = dict(method=method, rtol=rtol, atol=atol)
+    if method in ("LSODA", "Radau", "BDF"):
+        options["jac"] = jac
+    states = np.empty((x0.size, t.size))
+    states[:, 0] = x0
+    per = t.size - 1 if segment is None else max(1, int(round(segment / (t[1] - t[0]))))
+    bar = None if progress is False else _progress.progress_bar(
+        desc="simulating", progress=progress, total=round(t[-1] - t[0], 3), unit="s")
+    k, x = 0, x0
+    try:
+        while k < t.size - 1:
+            end = min(k + per, t.size - 1)
+            with np.errstate(over="ignore", invalid="ignore"):
+                solution = solve_ivp(rhs, (t[k], t[end]), x, t_eval=t[k + 1:end + 1], **options)
+            if solution.status < 0 or not np.all(np.isfinite(solution.y)):
+                raise ValueError(f"the nonlinear simulation failed at t = {solution.t[-1]:.4g} "
+                                 f"s: {solution.message}")
+            states[:, k + 1:end + 1] = solution.y
+            if bar is not None:
+                bar.update(round(t[end] - t[k], 3))
+            k, x = end, solution.y[:, -1]
+            if stop is not None and stop(states, k):
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    return states, k
+
+
+def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=None,
+                       outputs=None, x_start=None, method=None, rtol=None, atol=None,
+                       progress=False, **wheel_rail):
+    """Time response of the nonlinear vehicle (saturating creep, contact geometry, flange)
+    to a track profile, by scipy's ``solve_ivp`` (docs/nonlinear.md "Simulation").
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A Vehicle, a preset name or a TOML file path.
+    v : float or callable
+        Forward speed [m/s], > 0, or a function of time ``v(t)`` [m/s] (a ramp).
+    profile : TrackProfile or None
+        The track alignment eta(x) [m]; None is a perfect track.
+    duration : float
+        Simulated time [s], > 0.
+    initial_state : array_like or dict, optional
+        State at ``t = 0`` [m, rad, m/s, rad/s], as an array or a dict of state names (e.g.
+        ``{"y_w1": 0.005}``); default zero.
+    dt : float, optional
+        Output step [s]; default :func:`default_dt` at the highest speed, shrunk to end at the
+        duration. The track input is linear between these samples, as in :func:`simulate`;
+        the solver chooses its own steps.
+    outputs : list of str, optional
+        Output names (default all): the states, ``_ddot`` accelerations, each wheelset's
+        guiding force ``Y_1 ..`` [N] and ``Y_sum``, and ``v`` [m/s].
+    x_start : float, optional
+        Position of the carbody centre on the track at ``t = 0`` [m], as :func:`simulate`.
+    method, rtol, atol : optional
+        scipy's ``solve_ivp`` method and tolerances (``defaults["nonlinear.method"]`` ...);
+        the implicit methods get the exact Jacobian.
+    progress : bool or None
+        A progress bar over simulated time (True, False, None: on a terminal).
+    **wheel_rail
+        ``friction``, ``creep_law``, ``geometry``, ``flange_clearance`` [m],
+        ``flange_stiffness`` [N/m]: the vehicle file's ``[wheel_rail]``, overridden by these.
+
+    Returns
+    -------
+    control.TimeResponseData
+        Named outputs, states and inputs (``eta1 ..``), like :func:`simulate`'s; the speed is
+        the output ``v``.
+
+    Raises
+    ------
+    DerailmentError
+        A wheelset beyond its flange clearance by more than ``defaults["nonlinear.derailment"]``:
+        the message says when and where.
+    ValueError
+        Bad arguments, a missing setting, a simulation beyond the memory limit.
+    """
+    from .model.nonlinear_system import nonlinear_model_of  # noqa: E402
+
+    vehicle = load_vehicle(vehicle)
+    duration = _validate.number(duration, "duration", "s", positive=True)
+    if profile is not None and not callable(profile):
+        raise ValueError(f"profile must be a track profile (a callable eta(x) [m] of "
+                         f"distance) or None (a perfect track), got {_validate.show(profile)}")
+    method, rtol, atol = _ivp_options(method, rtol, atol)
+    model = nonlinear_model_of(vehicle, wheel_rail)
+    names = list(model.outputs) + ["v"]
+    rows, names = _output_rows(names, outputs)
+    probe = _speed_signal(v, np.array([0.0, duration]))  # refuse a bad speed before any work
+    if dt is None:
+        dt = _nonlinear_dt(vehicle, probe, profile, duration)
+    dt = _validate.number(dt, "dt", "s", positive=True)
+    steps = max(1, math.floor(duration / dt * (1 + 1e-12)))
+    _validate.check_size("the simulation", steps + 1, 8 * (2 * len(model.states) + len(names)),
+                         hint="a shorter duration or a longer dt", items="time steps")
+    t = np.arange(steps + 1) * dt
+    speed = _speed_signal(v, t)
+    positions = linear_model(vehicle).positions
+    if x_start is None:
+        low = getattr(profile, "extent", (-math.inf, math.inf))[0]
+        x_start = low - float(np.min(positions)) if math.isfinite(low) else 0.0
+    x_start = _validate.number(x_start, "x_start", "m")
+    if profile is None:
+        eta = np.zeros((len(model.inputs), t.size))
+    else:
+        # the distance travelled, exact for a speed linear in time; wheelset_inputs at unit
+        # speed over distance is the profile under each wheelset
+        from scipy.integrate import cumulative_trapezoid  # noqa: E402
+
+        distance = cumulative_trapezoid(speed, t, initial=0.0)
+        eta = wheelset_inputs(vehicle, profile, 1.0, distance, x_start=x_start)
+    x0 = _initial_state(model.states, initial_state)
+    signals = _Signals(t, speed, eta)
+    states, _ = _integrate(model, t, signals, x0, method, rtol, atol, progress=progress,
+                           segment=1.0 if progress is not False else None)
+    _check_derailment(model, t, states, eta, speed, x_start)
+    values = model.output(states, eta, speed)
+    values = np.vstack([values, speed[None]])[rows]
+    title = (f"Nonlinear response for {model.name} at {speed[0]:g} m/s" if not callable(v)
+             else f"Nonlinear response for {model.name} from {speed[0]:.4g} to {speed[-1]:.4g} m/s")
+    return control.TimeResponseData(
+        t, values, states, eta, issiso=False, output_labels=names,
+        input_labels=list(model.inputs), state_labels=list(model.states), sysname=model.name,
+        plot_inputs=True, title=title, trace_types=["forced"], return_x=True)
+
+
+#: Without a flange in reach, a wheelset this far from the track centre line [m] has left it.
+_NO_RAIL = 0.1
+
+
+def _check_derailment(model, t, states, eta, speed, x_start):
+    """Raise :class:`DerailmentError` at the first sample where a wheelset is beyond its flange
+    clearance by more than ``defaults["nonlinear.derailment"]`` (docs/nonlinear.md)."""
+    clearance = model.law.flange_clearance
+    margin = _validate.number(defaults["nonlinear.derailment"], 'defaults["nonlinear.derailment"]',
+                              "m", positive=True)
+    limit = clearance + margin if math.isfinite(clearance) else _NO_RAIL
+    offsets = np.abs(states[model.lateral] - eta)
+    beyond = np.any(offsets > limit, axis=0)
+    if not beyond.any():
+        return
+    k = int(np.argmax(beyond))
+    i = int(np.argmax(offsets[:, k]))
+    from scipy.integrate import trapezoid  # noqa: E402
+
+    distance = x_start + float(trapezoid(speed[:k + 1], t[:k + 1]))
+    wheelset = model.states[model.lateral[i]].removeprefix("y_w")
+    where = (f"beyond its flange clearance {1000 * clearance:.1f} mm by more than "
+             f"{1000 * margin:.0f} mm" if math.isfinite(clearance)
+             else f"more than {1000 * _NO_RAIL:.0f} mm, with no flange in reach")
+    raise DerailmentError(
+        f"derailment: wheelset {wheelset} is {1000 * offsets[i, k]:.1f} mm from the track "
+        f"centre line at t = {t[k]:.3f} s (x = {distance:.1f} m, v = {speed[k]:.4g} m/s), "
+        f"{where}; the simulation stops there (a derailment is not a result)")
