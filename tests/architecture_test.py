@@ -28,6 +28,7 @@ LAYERS = (
     ("excitation", ("track",)),
     ("stability", ("stability",)),
     ("response", ("response",)),
+    ("nonlinear hunting", ("hunting",)),
     ("designs", ("designs",)),
     ("parameter studies", ("variants",)),
     ("sensitivity", ("sobol",)),

@@ -78,23 +78,28 @@ class NonlinearModel:
 
     def _forces(self, x, eta, v):
         y, psi, y_dot, psi_dot = x[self._gather].reshape((4, self.lateral.size) + x.shape[1:])
+        if x.ndim == 2 and np.ndim(eta) == 1:
+            eta = np.asarray(eta)[:, None]  # one track input for every column of states
         return self.law.wheelset_forces(y - eta, psi, y_dot, psi_dot, v)
 
-    def rhs(self, x, eta, v):
-        """``x'`` at state ``x`` (shape ``(N,)``), track irregularity ``eta`` [m] under each
-        wheelset and speed ``v`` [m/s]."""
-        f_y, m_z = self._forces(x, eta, v)
-        dx = self.A_s @ x
-        dx[self.accelerations] += np.concatenate([f_y, m_z]) * self.inverse_mass
-        return dx
-
-    def output(self, x, eta, v):
-        """The :attr:`outputs` at states ``x``: shape ``(N,)``, or ``(N, k)`` for ``k``
-        instants with ``eta`` of shape ``(n_w, k)`` and ``v`` a number or shape ``(k,)``."""
-        f_y, m_z = self._forces(x, eta, v)
+    def _rates(self, x, f_y, m_z):
         dx = self.A_s @ x
         forces = np.concatenate([f_y, m_z])
-        dx[self.accelerations] += forces * self.inverse_mass.reshape((-1,) + (1,) * (x.ndim - 1))
+        dx[self.accelerations] += forces * (self.inverse_mass if x.ndim == 1
+                                            else self.inverse_mass[:, None])
+        return dx
+
+    def rhs(self, x, eta, v):
+        """``x'`` at state ``x`` [shape ``(N,)``, or ``(N, k)`` for ``k`` states at once],
+        track irregularity ``eta`` [m] under each wheelset [shape ``(n_w,)`` or ``(n_w, k)``]
+        and speed ``v`` [m/s] (a number, or shape ``(k,)``)."""
+        f_y, m_z = self._forces(x, eta, v)
+        return self._rates(x, f_y, m_z)
+
+    def output(self, x, eta, v):
+        """The :attr:`outputs` at states ``x``, shapes as :meth:`rhs`."""
+        f_y, m_z = self._forces(x, eta, v)
+        dx = self._rates(x, f_y, m_z)
         return np.concatenate([x, dx[self.n:2 * self.n], f_y, f_y.sum(axis=0)[None]])
 
     def state_jacobian(self, x, eta, v):
