@@ -508,7 +508,83 @@ def build_parser():
                        help="number of local worker processes (default: the usable cores)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
     p.set_defaults(run=_cmd_study)
+    _add_ramp_down(commands)
     return parser
+
+
+def _add_wheel_rail(parser):
+    """The nonlinear wheel-rail settings (docs/nonlinear.md "Settings"): each overrides the
+    vehicle file's ``[wheel_rail]`` key of the same name."""
+    group = parser.add_argument_group(
+        "wheel-rail forces", "override the vehicle file's [wheel_rail] table")
+    group.add_argument("--friction", type=float, metavar="MU", help="friction coefficient")
+    group.add_argument("--creep-law", choices=("johnson-vermeulen", "polach", "linear"),
+                       help="creep saturation law")
+    group.add_argument("--geometry", metavar="uniform|pair|FILE.csv",
+                       help="contact geometry: uniform (gamma, c_g), pair (the [contact] "
+                            "pair's tables) or a table file (y, delta_r mm; angles rad)")
+    group.add_argument("--flange-clearance", type=float, metavar="M",
+                       help="lateral displacement where the flange starts [m], e.g. 0.0091")
+    group.add_argument("--flange-stiffness", type=float, metavar="N/M",
+                       help="the flange's lateral stiffness [N/m], e.g. 1.46e7")
+
+
+def _wheel_rail(args):
+    """The ``--friction ..`` options given, as the nonlinear functions' keywords."""
+    keys = ("friction", "creep_law", "geometry", "flange_clearance", "flange_stiffness")
+    return {key: getattr(args, key) for key in keys if getattr(args, key) is not None}
+
+
+def _cmd_ramp_down(args):
+    from .hunting import ramp_down
+    ramp = ramp_down(load_vehicle(args.vehicle), v_start=args.v_start, v_end=args.v_end,
+                     rate=args.rate, disturbance=args.disturbance, threshold=args.threshold,
+                     progress=False if args.quiet else None, **_wheel_rail(args))
+    if args.csv:
+        _files.write_csv(ramp.to_pandas(), args.csv, index=False)
+    if args.plot:
+        _save(ramp.plot(), args.plot)
+    if args.json:
+        _print_json(ramp.to_dict())
+    elif ramp.status == "stopped":
+        print(f"{ramp.vehicle}: hunting stops at {ramp.speed:.1f} m/s on a ramp-down from "
+              f"{ramp.v_start:.1f} m/s at {ramp.rate:g} m/s per s (linear critical speed "
+              f"{ramp.linear_speed:.1f} m/s)")
+    elif ramp.status == "still hunting":
+        print(f"{ramp.vehicle}: still hunting at {ramp.v_end:.1f} m/s, the end of the ramp "
+              f"from {ramp.v_start:.1f} m/s (give a lower --v-end)")
+    else:
+        print(f"{ramp.vehicle}: no hunting at {ramp.v_start:.1f} m/s: the disturbance died "
+              f"out before the ramp (give a higher --v-start or a larger --disturbance)")
+    return 0
+
+
+def _add_ramp_down(commands):
+    p = commands.add_parser(
+        "ramp-down", help="the nonlinear vehicle's ramp-down test: where hunting stops",
+        description="Run the nonlinear vehicle (saturating creep, the flange) on a large "
+                    "cycle above its linear critical speed, slow down at --rate and report "
+                    "the speed at which the hunting stops.")
+    _add_vehicle(p)
+    _add_wheel_rail(p)
+    p.add_argument("--v-start", type=float, metavar="M/S",
+                   help="start speed [m/s] (default: 1.1 times the linear critical speed)")
+    p.add_argument("--v-end", type=float, metavar="M/S",
+                   help="lowest speed of the ramp [m/s] (default: 0.3 times --v-start)")
+    p.add_argument("--rate", type=float, default=1.0, metavar="M/S/S",
+                   help="deceleration [m/s per s] (default: 1)")
+    p.add_argument("--disturbance", type=float, metavar="M",
+                   help="initial lateral offset of the leading wheelset [m] (default: the "
+                        "flange clearance)")
+    p.add_argument("--threshold", type=float, metavar="M",
+                   help="amplitude below which the vehicle does not hunt [m] (default: "
+                        f"{defaults['ramp_down.threshold']:g})")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--csv", metavar="FILE.csv", help="write the ramp's table")
+    p.add_argument("--plot", metavar="FILE.png", help="draw amplitude and guiding force "
+                                                      "against speed")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(run=_cmd_ramp_down, outputs=(("csv", "file"), ("plot", "figure")))
 
 
 def _add_track(parser, default):

@@ -43,6 +43,10 @@ Keys are ``"topic.name"``:
     The nonlinear vehicle's simulation (:func:`railss.simulate_nonlinear`, docs/nonlinear.md
     "Simulation"): ``method``, ``rtol``, ``atol`` of scipy's ``solve_ivp``, and
     ``derailment`` [m], how far beyond its flange clearance a wheelset has climbed the rail.
+``ramp_down.*``
+    The ramp-down test (:func:`railss.ramp_down`): ``start`` (the start speed over the linear
+    critical speed), ``end`` (the end speed over the start), ``threshold`` [m] (the amplitude
+    below which the vehicle does not hunt), ``settle`` [s] (the time at the start speed).
 ``sobol.*``
     The confidence intervals of :func:`railss.sobol_indices` and :func:`railss.sobol_analysis`:
     ``conf_level`` [-] and ``num_resamples`` (bootstrap resamples).
@@ -116,6 +120,13 @@ _DEFAULTS = {
     "nonlinear.rtol": 1e-6,
     "nonlinear.atol": 1e-9,
     "nonlinear.derailment": 0.02,
+    # the ramp-down test (docs/nonlinear.md "The ramp-down test"): the start speed over the
+    # linear critical speed, the end speed over the start, the amplitude below which the
+    # vehicle does not hunt [m], the time at the start speed before the ramp [s]
+    "ramp_down.start": 1.1,
+    "ramp_down.end": 0.3,
+    "ramp_down.threshold": 5e-4,
+    "ramp_down.settle": 5.0,
     "sobol.conf_level": 0.95,
     "sobol.num_resamples": 200,
 

@@ -744,8 +744,8 @@ class _Signals:
 def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=None,
                segment=None):
     """solve_ivp of the nonlinear model, the states at every time of the grid ``t``; in
-    segments of ``segment`` seconds when a progress bar is shown or ``stop(states, k)`` (the
-    states up to grid index ``k``) may end the run early. Returns ``(states, k_end)``."""
+    segments of ``segment`` seconds when a progress bar is shown or ``stop(times, states)``
+    (those so far) may end the run early. Returns ``(states, k_end)``."""
     from scipy.integrate import solve_ivp  # noqa: E402  (scipy.integrate: simulation only)
 
     def rhs(time, x):
@@ -777,7 +777,7 @@ def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=N
             if bar is not None:
                 bar.update(round(t[end] - t[k], 3))
             k, x = end, solution.y[:, -1]
-            if stop is not None and stop(states, k):
+            if stop is not None and stop(t[:k + 1], states[:, :k + 1]):
                 break
     finally:
         if bar is not None:
@@ -787,7 +787,7 @@ def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=N
 
 def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=None,
                        outputs=None, x_start=None, method=None, rtol=None, atol=None,
-                       progress=False, **wheel_rail):
+                       progress=False, stop=None, **wheel_rail):
     """Time response of the nonlinear vehicle (saturating creep, contact geometry, flange)
     to a track profile, by scipy's ``solve_ivp`` (docs/nonlinear.md "Simulation").
 
@@ -818,6 +818,10 @@ def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=
         the implicit methods get the exact Jacobian.
     progress : bool or None
         A progress bar over simulated time (True, False, None: on a terminal).
+    stop : callable, optional
+        ``stop(times, states)``, called after every second of simulated time with the times
+        [s] and states so far (shape ``(n_states, len(times))``): True ends the run there, and
+        the result ends early (:func:`railss.ramp_down` stops when the hunting has).
     **wheel_rail
         ``friction``, ``creep_law``, ``geometry``, ``flange_clearance`` [m],
         ``flange_stiffness`` [N/m]: the vehicle file's ``[wheel_rail]``, overridden by these.
@@ -872,8 +876,12 @@ def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=
         eta = wheelset_inputs(vehicle, profile, 1.0, distance, x_start=x_start)
     x0 = _initial_state(model.states, initial_state)
     signals = _Signals(t, speed, eta)
-    states, _ = _integrate(model, t, signals, x0, method, rtol, atol, progress=progress,
-                           segment=1.0 if progress is not False else None)
+    if stop is not None and not callable(stop):
+        raise ValueError(f"stop must be a function stop(times, states) -> bool, got "
+                         f"{_validate.show(stop)}")
+    states, k = _integrate(model, t, signals, x0, method, rtol, atol, progress=progress,
+                           stop=stop, segment=None if progress is False and stop is None else 1.0)
+    t, states, eta, speed = t[:k + 1], states[:, :k + 1], eta[:, :k + 1], speed[:k + 1]
     _check_derailment(model, t, states, eta, speed, x_start)
     values = model.output(states, eta, speed)
     values = np.vstack([values, speed[None]])[rows]
