@@ -5,7 +5,9 @@ tables of :data:`PARAMETER_GROUPS`, plus ``name``, ``layout`` and a ``[notes]`` 
 where each value came from (docs/model.md "Presets" for the built-in presets). The tables of
 :data:`OPTIONAL_TABLES` and the keys ``c_gpsi``, ``k_yd`` may be left out: absent means "not
 fitted" (:data:`OPTIONAL_PARAMETERS`), so a file written before those elements existed reads
-the same.
+the same. The optional ``[wheel_rail]`` table (:data:`WHEEL_RAIL_KEYS`) holds the settings of the
+nonlinear wheel-rail forces (docs/nonlinear.md); it is not a set of model parameters but
+is kept, checked, as :attr:`Vehicle.wheel_rail`.
 
 Every numeric parameter is one row of :data:`PARAMETERS` (name, table, unit, valid range,
 meaning, default). Everything else derives from that table: the fields of :class:`Vehicle`
@@ -18,6 +20,7 @@ preset file, which tests/vehicle_test.py checks).
 import dataclasses
 import difflib
 import math
+from collections.abc import Mapping
 from types import MappingProxyType
 
 import tomli_w
@@ -26,7 +29,8 @@ from . import _files, _validate
 
 __all__ = ["Vehicle", "VehicleError", "Parameter", "PARAMETERS", "parameter_names",
            "PARAMETER_GROUPS", "PARAMETER_UNITS", "LAYOUTS", "OPTIONAL_TABLES",
-           "OPTIONAL_PARAMETERS", "CONTACT_DERIVED"]
+           "OPTIONAL_PARAMETERS", "CONTACT_DERIVED", "WHEEL_RAIL_KEYS", "WHEEL_RAIL_PARAMETERS",
+           "CREEP_LAWS", "WHEEL_RAIL_GEOMETRIES", "wheel_rail_value"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -221,6 +225,106 @@ _OPTIONAL_IN_TABLE = tuple(p.name for p in PARAMETERS if not p.required and not 
 LAYOUTS = ("vehicle", "bogie", "wheelset")
 
 _TEXT_KEYS = ("name", "layout", "notes")
+
+# -- the [wheel_rail] table: settings of the nonlinear forces (docs/nonlinear.md) ------
+#: The creep saturation laws of docs/nonlinear.md.
+CREEP_LAWS = ("johnson-vermeulen", "polach", "linear")
+#: The named geometries of ``[wheel_rail] geometry``: ``delta_r = 2 gamma y`` and ``c_g``
+#: (uniform), or the tables of the vehicle's ``[contact]`` pair; any other value is a contact
+#: table file (railss.contact.table).
+WHEEL_RAIL_GEOMETRIES = ("uniform", "pair")
+#: The numeric keys of ``[wheel_rail]``, rows of the same schema as :data:`PARAMETERS` (but
+#: not vehicle parameters: they change no linear model).
+WHEEL_RAIL_PARAMETERS = (
+    Parameter("friction", "wheel_rail", "-", "(0, 1]", "wheel-rail friction coefficient mu",
+              hint="the friction coefficient mu, e.g. 0.3"),
+    Parameter("flange_clearance", "wheel_rail", "m", _NOT_NEGATIVE,
+              "lateral displacement of the wheelset at which the flange spring begins"),
+    Parameter("flange_stiffness", "wheel_rail", "N/m", _NOT_NEGATIVE,
+              "flange spring stiffness, the rail's lateral stiffness, per wheelset"),
+)
+#: The keys a vehicle file's ``[wheel_rail]`` table may hold, in file order.
+WHEEL_RAIL_KEYS = ("friction", "creep_law", "geometry", "flange_clearance", "flange_stiffness")
+_WHEEL_RAIL_NUMBERS = MappingProxyType({p.name: p for p in WHEEL_RAIL_PARAMETERS})
+#: Plausibility limits that catch a unit mistake: a clearance above this is not in metres [m],
+#: a rail's lateral stiffness below this is not in N/m (it is about 1e7 to 3e7 N/m).
+_CLEARANCE_LIMIT, _STIFFNESS_FLOOR = 0.1, 1e4
+
+
+def wheel_rail_value(key, value):
+    """One ``[wheel_rail]`` value checked, in the form the force law uses.
+
+    Parameters
+    ----------
+    key : str
+        One of :data:`WHEEL_RAIL_KEYS` (an unknown one: ValueError with a did-you-mean).
+    value : object
+        ``friction`` a number in (0, 1] [-]; ``creep_law`` one of :data:`CREEP_LAWS` (any
+        case); ``geometry`` ``"uniform"``, ``"pair"`` or a contact table file path (a string
+        with a file suffix, e.g. ``"table.csv"``; it is not opened here);
+        ``flange_clearance`` [m] in [0, 0.1]; ``flange_stiffness`` [N/m], 0 or at least 1e4.
+
+    Returns
+    -------
+    float or str
+        The number as a float, the law and the named geometry in lower case, a path as given.
+
+    Raises
+    ------
+    ValueError
+        One line naming the key and the value, with a unit hint or a did-you-mean.
+    """
+    if key not in WHEEL_RAIL_KEYS:
+        raise ValueError(f"unknown [wheel_rail] key {key!r}" + _validate.suggest(str(key),
+                         WHEEL_RAIL_KEYS) + f" (keys: {', '.join(WHEEL_RAIL_KEYS)})")
+    if key == "creep_law":
+        law = value.strip().lower() if isinstance(value, str) else value
+        if law not in CREEP_LAWS:
+            raise ValueError(f"creep_law {_validate.show(value)} is not one of "
+                             f"{', '.join(CREEP_LAWS)}"
+                             + _validate.suggest(str(law), CREEP_LAWS))
+        return law
+    if key == "geometry":
+        named = " or ".join(repr(g) for g in WHEEL_RAIL_GEOMETRIES)
+        if not isinstance(value, str) or not value.strip():
+            raise ValueError(f"geometry must be {named} or a contact table file path, got "
+                             f"{_validate.show(value)}")
+        text = value.strip()
+        if text.lower() in WHEEL_RAIL_GEOMETRIES:
+            return text.lower()
+        if not text.rsplit("/", 1)[-1].rpartition(".")[1]:  # no file suffix: not a path
+            raise ValueError(f"geometry {value!r} is not {named} or a contact table file "
+                             f"path (with its suffix, e.g. table.csv)"
+                             + _validate.suggest(text.lower(), WHEEL_RAIL_GEOMETRIES))
+        return value
+    number = _WHEEL_RAIL_NUMBERS[key].check(value)
+    if key == "flange_clearance" and number > _CLEARANCE_LIMIT:
+        raise ValueError(f"flange_clearance = {number:g} m is not plausible (a wheelset's "
+                         f"play to the flange is a few millimetres): give metres, e.g. 0.0091 "
+                         f"for 9.1 mm")
+    if key == "flange_stiffness" and 0 < number < _STIFFNESS_FLOOR:
+        raise ValueError(f"flange_stiffness = {number:g} N/m is not plausible for a rail's "
+                         f"lateral stiffness (about 1e7 to 3e7 N/m): give N/m, e.g. 1.46e7 "
+                         f"for 14.6 MN/m")
+    return number
+
+
+def _wheel_rail_table(table):
+    """A ``[wheel_rail]`` mapping checked key by key (an error names the key)."""
+    if not isinstance(table, Mapping):
+        raise ValueError(f"[wheel_rail] must be a table of settings ({', '.join(WHEEL_RAIL_KEYS)}"
+                         f"), got {_validate.show(table)}")
+    checked = {}
+    for key, value in table.items():
+        if key not in WHEEL_RAIL_KEYS:
+            raise ValueError(f"unknown key 'wheel_rail.{key}'"
+                             + _validate.suggest(str(key), WHEEL_RAIL_KEYS)
+                             + f" (keys: {', '.join(WHEEL_RAIL_KEYS)})")
+        try:
+            checked[key] = wheel_rail_value(key, value)
+        except ValueError as error:
+            raise ValueError(f"[wheel_rail] {error}") from None
+    return {key: checked[key] for key in WHEEL_RAIL_KEYS if key in checked}
 #: The keys derived from a vehicle file's wheel/rail pair (railss.vehicle_file, docs/contact.md
 #: section 5), and the words that begin their notes.
 CONTACT_DERIVED = ("gamma", "c_g", "c_gpsi", "chi_x", "chi_y", "chi_s", "chi_z")
@@ -248,6 +352,10 @@ def _parameter_dataclass(cls):
     # The wheel/rail pair the contact keys were derived from (railss.vehicle_file), or empty;
     # like notes, not part of the vehicle's value.
     fields += [("contact_pair", "MappingProxyType[str, object]",
+                dataclasses.field(default_factory=dict, compare=False, hash=False))]
+    # The [wheel_rail] settings of the nonlinear forces as given, or empty; not part of the
+    # vehicle's value either (no linear model depends on them).
+    fields += [("wheel_rail", "MappingProxyType[str, object]",
                 dataclasses.field(default_factory=dict, compare=False, hash=False))]
     namespace = {k: v for k, v in vars(cls).items() if k not in ("__dict__", "__weakref__")}
     return dataclasses.make_dataclass(cls.__name__, fields, namespace=namespace, frozen=True)
@@ -282,6 +390,12 @@ class Vehicle:
         (docs/contact.md section 5); empty when they were given as numbers. Read-only, not
         part of equality; :meth:`replace` drops it when it changes a derived key or an input
         of the derivation (``Q``, ``r0``).
+    wheel_rail : mapping, optional
+        The settings of the nonlinear wheel-rail forces that a vehicle file's ``[wheel_rail]``
+        gives, only those given (:data:`WHEEL_RAIL_KEYS`, checked by
+        :func:`wheel_rail_value`); empty when it has none. Read-only, not part of equality;
+        :func:`railss.wheel_rail_settings.wheel_rail_settings` merges it with keywords and
+        defaults.
     m_c, I_cx, ... : float
         The numeric parameters of :data:`PARAMETERS`, in their units and valid ranges, all
         required but those of :data:`OPTIONAL_PARAMETERS`. ``k_yd`` may be ``inf`` (rigid
@@ -308,13 +422,19 @@ class Vehicle:
                                f"damper)")
         notes = dict(self.notes or {})
         for key, text in notes.items():
-            if key != "general" and key not in _NUMERIC:
+            if key != "general" and key not in _NUMERIC + WHEEL_RAIL_KEYS:
                 raise VehicleError(f"{source}: note for unknown parameter {key!r}"
-                                   + _validate.suggest(key, _NUMERIC + ("general",)))
+                                   + _validate.suggest(key, _NUMERIC + WHEEL_RAIL_KEYS
+                                                       + ("general",)))
             if not isinstance(text, str):
                 raise VehicleError(f"{source}: note for {key} must be a string, got {text!r}")
         object.__setattr__(self, "notes", MappingProxyType(notes))
         object.__setattr__(self, "contact_pair", MappingProxyType(dict(self.contact_pair or {})))
+        try:
+            wheel_rail = _wheel_rail_table(self.wheel_rail or {})
+        except ValueError as error:
+            raise VehicleError(f"{source}: {error}") from None
+        object.__setattr__(self, "wheel_rail", MappingProxyType(wheel_rail))
 
     # -- derived contact coefficients (docs/model.md "Wheel-rail forces")
     # --------------------------------
@@ -356,7 +476,7 @@ class Vehicle:
         vehicle with a :attr:`contact_pair` drops the pair (and the changed keys' notes of
         their derivation): the values no longer come from the profiles.
         """
-        valid = _NUMERIC + _TEXT_KEYS
+        valid = _NUMERIC + _TEXT_KEYS + ("wheel_rail",)
         for key in changes:
             if key not in valid:
                 raise VehicleError(f"vehicle {self.name!r}: unknown parameter {key!r}"
@@ -387,6 +507,8 @@ class Vehicle:
                            if not (key in _OPTIONAL_IN_TABLE and key in unfitted)}
         if self.contact_pair:
             data["contact"].update(self.contact_pair)
+        if self.wheel_rail:
+            data["wheel_rail"] = dict(self.wheel_rail)
         if self.notes:
             data["notes"] = dict(self.notes)
         return data
@@ -423,16 +545,17 @@ class Vehicle:
                         values[sub] = value
                     else:
                         unknown.append((f"{key}.{sub}", sub))
-            elif key in _TEXT_KEYS:
+            elif key in _TEXT_KEYS or key == "wheel_rail":
                 values[key] = item
             else:
                 unknown.append((key, key))
         if unknown:
             where, key = unknown[0]
-            valid = _NUMERIC + _TEXT_KEYS + tuple(PARAMETER_GROUPS)
+            valid = _NUMERIC + _TEXT_KEYS + tuple(PARAMETER_GROUPS) + ("wheel_rail",)
             hint = _validate.suggest(key, valid)
-            close = difflib.get_close_matches(key, _NUMERIC, n=1, cutoff=0.6)
-            home = f" (in table [{_BY_NAME[close[0]].group}])" if close else ""
+            close = difflib.get_close_matches(key, _NUMERIC + WHEEL_RAIL_KEYS, n=1, cutoff=0.6)
+            home = (f" (in table [{_BY_NAME[close[0]].group}])" if close and close[0] in _BY_NAME
+                    else " (in table [wheel_rail])" if close else "")
             raise VehicleError(f"{source}: unknown key {where!r}{hint}{home}")
         missing = [f"{group}.{key}" for group, keys in PARAMETER_GROUPS.items()
                    if group not in OPTIONAL_TABLES or group in data
@@ -445,6 +568,12 @@ class Vehicle:
                 f"{', '.join(k for k in PARAMETER_GROUPS[group] if k not in _OPTIONAL_IN_TABLE)})"
                 for group in optional)
             raise VehicleError(f"{source}: missing key(s): {', '.join(missing)}{hint}")
+        if isinstance(values.get("wheel_rail"), dict) and not contact_pair \
+                and str(values["wheel_rail"].get("geometry", "")).strip().lower() == "pair":
+            raise VehicleError(f"{source}: [wheel_rail] geometry = 'pair' needs a [contact] "
+                               f"table that names a wheel/rail pair (wheel, rail); this one "
+                               f"gives the contact keys as numbers: give 'uniform' or a "
+                               f"contact table file")
         try:
             return cls(**values, contact_pair=contact_pair or {})
         except VehicleError as error:

@@ -15,7 +15,9 @@ from pathlib import Path
 
 from . import _validate
 from .contact import PAIR_DEFAULTS, contact_parameters, inclination_text
-from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, Vehicle, VehicleError
+from .contact.table import read_contact_table
+from .vehicle import (CONTACT_DERIVED, PARAMETER_GROUPS, WHEEL_RAIL_GEOMETRIES, Vehicle,
+                      VehicleError, wheel_rail_value)
 
 __all__ = ["load_vehicle", "preset_names", "vehicle_from_dict"]
 
@@ -62,6 +64,7 @@ def load_vehicle(name_or_path):
         data = tomllib.loads(raw.decode("utf-8-sig"))  # editors may prepend a BOM
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise VehicleError(f"{source}: not valid TOML: {error}") from None
+    data = _wheel_rail_geometry_file(data, source, path if path.is_file() else None)
     return vehicle_from_dict(data, source=source)
 
 
@@ -190,3 +193,50 @@ def _derive_contact(data, source):
         notes[key] = note
     data["wheelset"], data["contact"], data["notes"] = wheelset, contact, notes
     return data
+
+
+def _wheel_rail_geometry_file(data, source, vehicle_path):
+    """A vehicle file's ``[wheel_rail] geometry`` table file, found and checked on load.
+
+    A path relative to the vehicle file is resolved against the file's folder (a preset's:
+    railss/presets) and the table read (:func:`railss.contact.table.read_contact_table`), so
+    that a missing or bad table is refused when the vehicle loads, naming the file; the
+    resolved absolute path replaces the value, so that the vehicle finds it from any working
+    directory and writes it back that way. Any other value is left to
+    :class:`railss.Vehicle`'s checks.
+
+    Parameters
+    ----------
+    data : dict
+        The vehicle file's tables (not modified).
+    source : str
+        Where it came from, for messages.
+    vehicle_path : Path or None
+        The vehicle file; None for a preset.
+
+    Returns
+    -------
+    dict
+        ``data``, or a copy with the geometry path resolved.
+    """
+    table = data.get("wheel_rail") if isinstance(data, dict) else None
+    geometry = table.get("geometry") if isinstance(table, dict) else None
+    if not isinstance(geometry, str) or geometry.strip().lower() in WHEEL_RAIL_GEOMETRIES:
+        return data
+    try:
+        wheel_rail_value("geometry", geometry)  # a typo of 'uniform' is not a missing file
+    except ValueError as error:
+        raise VehicleError(f"{source}: [wheel_rail] {error}") from None
+    folder = (vehicle_path.parent if vehicle_path is not None
+              else Path(str(resources.files("railss") / "presets")))
+    path = Path(geometry).expanduser()
+    path = (path if path.is_absolute() else folder / path).absolute()
+    if not path.is_file():
+        raise VehicleError(f"{source}: [wheel_rail] geometry: contact table file {geometry!r} "
+                           f"not found (looked for {str(path)!r}; a relative path is taken "
+                           f"from the vehicle file's folder)")
+    try:
+        read_contact_table(path)
+    except ValueError as error:
+        raise VehicleError(f"{source}: [wheel_rail] geometry: {error}") from None
+    return {**data, "wheel_rail": {**table, "geometry": str(path)}}

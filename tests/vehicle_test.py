@@ -307,10 +307,11 @@ def test_the_views_derive_from_the_one_parameter_table():
         assert p.may_be_infinite == (p.name == "k_yd")
     assert dict(OPTIONAL_PARAMETERS) == {p.name: p.default for p in PARAMETERS if not p.required}
     assert all(all(not p.required for p in PARAMETERS if p.group == g) for g in OPTIONAL_TABLES)
-    # the Vehicle fields: name, layout, the required rows, notes, the optional rows, the pair
+    # the Vehicle fields: name, layout, the required rows, notes, the optional rows, the pair,
+    # the [wheel_rail] settings
     fields = [f.name for f in dataclasses.fields(Vehicle)]
     assert fields == (["name", "layout"] + [p.name for p in PARAMETERS if p.required]
-                      + ["notes"] + list(OPTIONAL_PARAMETERS) + ["contact_pair"])
+                      + ["notes"] + list(OPTIONAL_PARAMETERS) + ["contact_pair", "wheel_rail"])
     assert all(f.default == OPTIONAL_PARAMETERS[f.name] for f in dataclasses.fields(Vehicle)
                if f.name in OPTIONAL_PARAMETERS)
     with pytest.raises(ValueError, match="bad range"):
