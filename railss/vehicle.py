@@ -20,6 +20,7 @@ preset file, which tests/vehicle_test.py checks).
 import dataclasses
 import difflib
 import math
+import re
 from collections.abc import Mapping
 from types import MappingProxyType
 
@@ -260,7 +261,7 @@ def wheel_rail_value(key, value):
         One of :data:`WHEEL_RAIL_KEYS` (an unknown one: ValueError with a did-you-mean).
     value : object
         ``friction`` a number in (0, 1] [-]; ``creep_law`` one of :data:`CREEP_LAWS` (any
-        case); ``geometry`` ``"uniform"``, ``"pair"`` or a contact table file path (a string
+        case, spaces or underscores for the hyphen); ``geometry`` ``"uniform"``, ``"pair"`` or a contact table file path (a string
         with a file suffix, e.g. ``"table.csv"``; it is not opened here);
         ``flange_clearance`` [m] in [0, 0.1]; ``flange_stiffness`` [N/m], 0 or at least 1e4.
 
@@ -278,7 +279,8 @@ def wheel_rail_value(key, value):
         raise ValueError(f"unknown [wheel_rail] key {key!r}" + _validate.suggest(str(key),
                          WHEEL_RAIL_KEYS) + f" (keys: {', '.join(WHEEL_RAIL_KEYS)})")
     if key == "creep_law":
-        law = value.strip().lower() if isinstance(value, str) else value
+        # "Johnson Vermeulen", "johnson_vermeulen": the one law
+        law = re.sub(r"[\s_]+", "-", value.strip().lower()) if isinstance(value, str) else value
         if law not in CREEP_LAWS:
             raise ValueError(f"creep_law {_validate.show(value)} is not one of "
                              f"{', '.join(CREEP_LAWS)}"
@@ -551,7 +553,8 @@ class Vehicle:
                 unknown.append((key, key))
         if unknown:
             where, key = unknown[0]
-            valid = _NUMERIC + _TEXT_KEYS + tuple(PARAMETER_GROUPS) + ("wheel_rail",)
+            valid = (_NUMERIC + _TEXT_KEYS + tuple(PARAMETER_GROUPS) + ("wheel_rail",)
+                     + WHEEL_RAIL_KEYS)
             hint = _validate.suggest(key, valid)
             close = difflib.get_close_matches(key, _NUMERIC + WHEEL_RAIL_KEYS, n=1, cutoff=0.6)
             home = (f" (in table [{_BY_NAME[close[0]].group}])" if close and close[0] in _BY_NAME

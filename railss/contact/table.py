@@ -34,6 +34,8 @@ _CENTRE_TOL = 1e-9
 #: A table in millimetres reaches further than this from the centre [mm]: a smaller reach
 #: is a table in metres (0.01 for 10 mm); a wheelset's play is tens of millimetres at most.
 _MIN_REACH_MM, _MAX_REACH_MM = 0.1, 100.0
+#: No rolling-radius difference of a wheelset reaches this [m] (a flange is about 30 mm high).
+_MAX_DELTA_R = 0.1
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -200,20 +202,28 @@ def _check_table(arrays, rows, name, scale=(1.0, "m")):
                              f"steeper than -45 degrees: the table's angles have the opposite "
                              f"sign; they are positive where the contact normal leans towards "
                              f"the track centre")
-    slope = np.polyfit(y, delta_r, 1)[0]
+    big = np.flatnonzero(np.abs(delta_r) > _MAX_DELTA_R)
+    if big.size:
+        k = int(big[0])
+        raise ValueError(f"{name}: delta_r {delta_r[k] * factor:g} {unit} at {rows[k]} is beyond "
+                         f"any wheel pair's rolling-radius difference (at most "
+                         f"{_MAX_DELTA_R * factor:g} {unit}): a table in other units?")
+    dy = y - y.mean()
+    slope = float(np.dot(dy, delta_r - delta_r.mean()) / np.dot(dy, dy))  # least squares
     if slope < 0:
         raise ValueError(f"{name}: delta_r falls as y grows (slope {slope:.3g}): it must be "
                          f"r_left - r_right with y positive to the left; the table's delta_r "
                          f"or y has the opposite sign")
 
 
-def _read_rows(path, columns):
+def _read_rows(path, columns, name):
     """A CSV text file of ``len(columns)`` numeric columns -> (values, rows, header).
 
     The n-column form of :func:`railss._files.read_pairs` (two columns), with its rules:
     blank and ``#`` lines skipped, header lines allowed before the data, a byte-order mark
     fine, a file that is not UTF-8 text or a malformed line an error naming the file and the
-    line. ``header`` is the text of the header lines (for the units they state).
+    line (``name``, the path as the messages show it). ``header`` is the text of the header
+    lines (for the units they state).
     """
     what = ", ".join(columns)
     n = len(columns)
@@ -221,19 +231,21 @@ def _read_rows(path, columns):
         with open(path, "rb") as file:
             text = file.read().decode("utf-8-sig")
     except UnicodeDecodeError as error:
-        raise ValueError(f"{path}: not a text CSV file (byte {error.start} is not UTF-8); "
+        raise ValueError(f"{name}: not a text CSV file (byte {error.start} is not UTF-8); "
                          f"expected {n} columns of numbers, {what}") from None
     except OSError as error:
-        raise ValueError(f"{path}: cannot read the contact table: {error.strerror}") from None
+        raise ValueError(f"{name}: cannot read the contact table: {error.strerror}") from None
+    except ValueError:  # a NUL byte in the name
+        raise ValueError(f"{name}: not a file name (it holds a NUL character)") from None
     if "\0" in text:
-        raise ValueError(f"{path}: not a text CSV file (it holds NUL bytes); expected {n} "
+        raise ValueError(f"{name}: not a text CSV file (it holds NUL bytes); expected {n} "
                          f"columns of numbers, {what}")
     values, rows, header = [], [], []
     for number, fields in enumerate(csv.reader(text.splitlines()), start=1):
         if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
             continue
         if len(fields) != n:
-            raise ValueError(f"{path}: line {number}: expected {n} columns ({what}), got "
+            raise ValueError(f"{name}: line {number}: expected {n} columns ({what}), got "
                              f"{len(fields)}: {','.join(fields)!r}")
         try:
             values.append([float(f) for f in fields])
@@ -241,7 +253,7 @@ def _read_rows(path, columns):
             if not rows:  # a header
                 header.append(fields)
                 continue
-            raise ValueError(f"{path}: line {number}: not a number: "
+            raise ValueError(f"{name}: line {number}: not a number: "
                              f"{','.join(fields)!r}") from None
         rows.append(f"line {number}")
     return np.array(values, dtype=float).reshape(-1, n), rows, header
@@ -252,24 +264,25 @@ _UNIT = re.compile(r"[\[(/]\s*([^\])/]+?)\s*[\])]?\s*$")
 _DEGREES = ("deg", "degree", "degrees", "°", "grad")
 
 
-def _header_units(path, header):
+def _header_units(name, header):
     """Refuse a header that states metres for the lengths or degrees for the angles."""
     for fields in header:
         for k, field in enumerate(fields):
             match = _UNIT.search(field.strip())
             unit = match.group(1).strip().lower() if match else ""
             if k < 2 and unit == "m":
-                raise ValueError(f"{path}: column {k + 1} ({field.strip()!r}) is in metres: "
+                raise ValueError(f"{name}: column {k + 1} ({field.strip()!r}) is in metres: "
                                  f"give millimetres (the columns are {', '.join(TABLE_COLUMNS)})")
             if k >= 2 and unit in _DEGREES:
-                raise ValueError(f"{path}: column {k + 1} ({field.strip()!r}) is in degrees: "
+                raise ValueError(f"{name}: column {k + 1} ({field.strip()!r}) is in degrees: "
                                  f"give radians (the columns are {', '.join(TABLE_COLUMNS)})")
 
 
 def read_contact_table(path):
     """A contact table from a CSV file of ``y, delta_r, angle_left, angle_right``.
 
-    Four comma-separated columns: the wheelset's lateral displacement to the left [mm], the
+    Four comma-separated columns: the wheelset's lateral displacement to the left [mm] (rows
+    strictly increasing or strictly decreasing in it), the
     rolling-radius difference ``r_left - r_right`` [mm], the left and right contact angles
     [rad], positive where the contact normal leans towards the track centre (docs/model.md
     section 9). Blank lines and lines starting with ``#`` are skipped, header lines may come
@@ -288,28 +301,31 @@ def read_contact_table(path):
     ------
     ValueError
         One line naming the file and the row: a binary or malformed file; a table in metres
-        or in degrees; a non-finite number; ``y`` not strictly increasing; fewer than
+        or in degrees; a non-finite number; ``y`` not strictly monotone; fewer than
         :data:`MIN_TABLE_ROWS` rows; a one-sided table or one without the centred row
         ``y = 0``; angles or ``delta_r`` of the opposite sign convention.
     """
     if not isinstance(path, (str, os.PathLike)):
         raise ValueError(f"a contact table file is a path, got {_validate.show(path)}")
     path = os.fspath(path)
-    values, rows, header = _read_rows(path, TABLE_COLUMNS)
-    _header_units(path, header)
+    name = path if path.isprintable() else repr(path)  # a message stays one line
+    values, rows, header = _read_rows(path, TABLE_COLUMNS, name)
+    _header_units(name, header)
     y_mm = values[:, 0]
     if np.all(np.isfinite(y_mm)) and y_mm.size >= MIN_TABLE_ROWS:
         reach = float(np.max(np.abs(y_mm)))
         if reach < _MIN_REACH_MM:
-            raise ValueError(f"{path}: lateral displacements reach only {reach:g}: the table "
+            raise ValueError(f"{name}: lateral displacements reach only {reach:g}: the table "
                              f"looks like metres; give millimetres (10 mm is 10, not 0.01)")
         if reach > _MAX_REACH_MM:
-            raise ValueError(f"{path}: lateral displacements up to {reach:g} mm are beyond "
+            raise ValueError(f"{name}: lateral displacements up to {reach:g} mm are beyond "
                              f"any wheelset's play (the columns are {', '.join(TABLE_COLUMNS)})")
-    arrays = {"y": y_mm * 1e-3, "delta_r": values[:, 1] * 1e-3,
+    if y_mm.size > 1 and np.all(np.diff(y_mm) < 0):  # written from left to right: turn it
+        values, rows = values[::-1], rows[::-1]
+    arrays = {"y": values[:, 0] * 1e-3, "delta_r": values[:, 1] * 1e-3,
               "angle_left": values[:, 2], "angle_right": values[:, 3]}
-    _check_table(arrays, rows, path, scale=(1e3, "mm"))
-    return ContactTable(**arrays, source=f"file {path}")
+    _check_table(arrays, rows, name, scale=(1e3, "mm"))
+    return ContactTable(**arrays, source=f"file {name}")
 
 
 def contact_table(geometry):
