@@ -165,6 +165,33 @@ def _contact_profiles(monkeypatch):
 
 
 #: key -> (observe(monkeypatch[, tmp_path_factory]), a new value)
+FLANGE = dict(friction=0.3, flange_clearance=0.0091, flange_stiffness=1.46e7)
+
+
+def _nonlinear_end(mp):
+    """The leading wheelset's last lateral displacement of a short nonlinear run."""
+    result = railss.simulate_nonlinear("seed", 70.0, None, 0.5, {"y_w1": 0.005},
+                                       outputs=["y_w1"], **FLANGE)
+    return float(np.ravel(result.outputs)[-1])
+
+
+def _derailed(mp):
+    try:
+        railss.simulate_nonlinear("seed", 90.0, None, 1.0, {"y_w1": 0.009}, outputs=["y_w1"],
+                                  **FLANGE)
+    except railss.DerailmentError:
+        return "derailed"
+    return "on the rails"
+
+
+def _ramp(attribute):
+    def observe(mp):
+        settle = {} if attribute == "settle" else {"settle": 0.2}
+        ramp = railss.ramp_down("seed", rate=40.0, **settle, **FLANGE)
+        return getattr(ramp, attribute)
+    return observe
+
+
 KEY_CHECKS = {
     "critical_speed.v_min": (lambda mp: _critical(), 70.0),
     "critical_speed.v_max": (lambda mp: _critical(), 50.0),
@@ -190,6 +217,14 @@ KEY_CHECKS = {
     "track.points_per_wavelength": (lambda mp: track.random_profile("fra5", seed=1).x.size, 16),
     "simulate.samples_per_wavelength": (_simulate_dt(0.5), 20),
     "simulate.pole_step": (_simulate_dt(20.0), 0.25),
+    "nonlinear.method": (_nonlinear_end, "Radau"),
+    "nonlinear.rtol": (_nonlinear_end, 1e-3),
+    "nonlinear.atol": (_nonlinear_end, 1e-4),
+    "nonlinear.derailment": (_derailed, 1e-4),
+    "ramp_down.start": (_ramp("v_start"), 1.2),
+    "ramp_down.end": (_ramp("v_end"), 0.5),
+    "ramp_down.threshold": (_ramp("threshold"), 1e-3),
+    "ramp_down.settle": (_ramp("settle"), 0.5),
     "sobol.conf_level": (_sobol, 0.5),
     "sobol.num_resamples": (_sobol, 20),
     "contact.wheel": (_contact_profiles, "cone 1:20"),
@@ -321,6 +356,7 @@ COINCIDENCES = {
     ("critical_speed_histogram_plot", "bins", "critical_speed.method"),  # "auto" of numpy
     ("variants.FORMAT", None, "critical_speed.v_min"),  # 1: the version of a study's files
     ("variants.CHUNK", None, "sobol.num_resamples"),  # 200: variants per chunk of a study
+    ("ramp_down", "rate", "critical_speed.v_min"),  # 1 m/s per s, the issue's literal default
 }
 
 
@@ -441,6 +477,37 @@ BOOL_CALLS = {
     "LinearWheelRail.force v": (lambda: _law().force(Q, Q, True, ETA), "speed"),
     "LinearWheelRail.force eta": (lambda: _law().force(Q, Q, 30.0, [True] * 4), "eta"),
     "layout_coordinates layout": (lambda: railss.model.layout_coordinates(True), "layout"),
+    # the nonlinear model and its simulation
+    **{f"nonlinear_system {name}": (
+        lambda name=name: railss.nonlinear_system("seed", **{**FLANGE, name: True}), name)
+       for name in ("friction", "flange_clearance", "flange_stiffness")},
+    **{f"nonlinear_model {name}": (
+        lambda name=name: railss.model.nonlinear_model(
+            "seed", **{"creep_law": "polach", **FLANGE, name: True}), name)
+       for name in ("friction", "flange_clearance", "flange_stiffness")},
+    **{f"nonlinear_wheel_rail {name}": (
+        lambda name=name: railss.model.nonlinear_wheel_rail(
+            railss.load_vehicle("seed"), railss.model.body_model(railss.load_vehicle("seed")),
+            **{"creep_law": "polach", **FLANGE, name: True}), name)
+       for name in ("friction", "flange_clearance", "flange_stiffness")},
+    "creep_saturation u": (lambda: railss.creep_saturation([True]), "u"),
+    "NonlinearWheelRail.force v": (
+        lambda: railss.model.nonlinear_model("seed", creep_law="polach", **FLANGE).law.force(
+            Q, Q, True, ETA), "speed"),
+    "VehicleIOSystem v": (lambda: railss.model.VehicleIOSystem(
+        railss.model.nonlinear_model("seed", creep_law="polach", **FLANGE), v=True), "speed"),
+    "simulate_nonlinear v": (lambda: response.simulate_nonlinear("seed", True, None, 0.1,
+                                                                 **FLANGE), "speed"),
+    "simulate_nonlinear duration": (
+        lambda: response.simulate_nonlinear("seed", 50.0, None, True, **FLANGE), "duration"),
+    "simulate_nonlinear dt": (
+        lambda: response.simulate_nonlinear("seed", 50.0, None, 0.1, dt=True, **FLANGE), "dt"),
+    "simulate_nonlinear rtol": (
+        lambda: response.simulate_nonlinear("seed", 50.0, None, 0.1, rtol=True, **FLANGE),
+        "rtol"),
+    "simulate_nonlinear initial_state": (
+        lambda: response.simulate_nonlinear("seed", 50.0, None, 0.1, {"y_w1": True}, **FLANGE),
+        "initial_state['y_w1']"),
     # stability
     "pole_locus speeds": (lambda: railss.pole_locus("seed", [True, 20.0]), "speeds"),
     "pole_locus tol": (lambda: railss.pole_locus("seed", [10.0, 20.0], tol=True), "tol"),
@@ -492,7 +559,8 @@ def test_every_public_function_of_these_modules_has_a_bool_case():
     argument are listed here."""
     without_numbers = {"read_profile", "track_psd", "psd_names", "RandomProfile", "TrackProfile",
                        "UnstableWarning", "linear_model", "body_model", "linear_wheel_rail",
-                       "Bodies", "LinearWheelRail", "LinearModel"}
+                       "Bodies", "LinearWheelRail", "LinearModel", "DerailmentError",
+                       "NonlinearModel", "CREEP_LAWS"}
     covered = {case.split()[0].split(".")[0] for case in BOOL_CALLS} | {"TrackProfile"}
     for module in (track, response, designs, railss.model):
         missing = _public_functions(module) - covered - without_numbers

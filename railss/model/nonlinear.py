@@ -26,13 +26,12 @@ import numpy as np
 from scipy import interpolate
 
 from .. import _validate
+from ..contact.geometry import FLANGE_ANGLE
+from ..vehicle import CREEP_LAWS
 from .bodies import Bodies
 
 __all__ = ["CREEP_LAWS", "creep_saturation", "NonlinearWheelRail", "nonlinear_wheel_rail"]
 
-#: The creep laws: the saturation ``S(u)`` of the creep force resultant, ``u = R / (mu Q)``
-#: (docs/nonlinear.md "Creep saturation").
-CREEP_LAWS = ("johnson-vermeulen", "polach", "linear")
 
 # Below this u, eps = S(u)/u and its slope come from their series (no 0/0).
 _SMALL_U = 1e-6
@@ -126,29 +125,56 @@ class _TableGeometry:
     """A contact geometry table (docs/nonlinear.md "Contact geometry"): ``delta_r(y)``, ``F_n
     = Q (tan delta_L - tan delta_R)``, ``s_w sigma_w = s_w sin delta_w / r0``, each less its
     value at ``y = 0``; scipy's ``PchipInterpolator`` (shape-preserving and C1, where a
-    rigid-contact table jumps) on ``[low, high]`` and continued linearly with the end slopes."""
+    rigid-contact table jumps) over the tread, and continued linearly with the end slopes.
+
+    The tread is the run of rows about the centre within the flange clearance and below the
+    flange's contact angle: the flange itself is the dead-band spring's (its rows' slopes,
+    continued, would be a stiffness of 1e10 N/m). The polynomial pieces are evaluated here
+    (a search and Horner's rule) rather than by the interpolator's ``__call__``, whose
+    overhead is most of the right-hand side's time.
+    """
 
     def __init__(self, y, delta_r, angle_left, angle_right, Q, r0, low, high):
         rows = np.array([delta_r, Q * (np.tan(angle_left) - np.tan(angle_right)),
                          np.sin(angle_left) / r0, -np.sin(angle_right) / r0])
-        self.low, self.high = float(max(low, y[0])), float(min(high, y[-1]))
-        inside = (y >= self.low) & (y <= self.high)
-        self.curve = interpolate.PchipInterpolator(y[inside], rows[:, inside], axis=1)
-        self.slope = self.curve.derivative()
-        self.centre = self.curve(0.0)
-        self.end_slopes = self.slope([self.low, self.high])  # (4, 2)
+        tread = (y >= low) & (y <= high) & (np.maximum(np.abs(angle_left), np.abs(angle_right))
+                                            <= FLANGE_ANGLE)
+        centre = int(np.argmin(np.abs(y)))
+        first, last = centre, centre  # the contiguous tread about the centre
+        while first > 0 and tread[first - 1]:
+            first -= 1
+        while last < y.size - 1 and tread[last + 1]:
+            last += 1
+        if last - first < 2:
+            raise ValueError(f"the contact table has fewer than 3 rows of tread contact about "
+                             f"the centre within the flange clearance ({low:g}, {high:g}) m")
+        curve = interpolate.PchipInterpolator(y[first:last + 1], rows[:, first:last + 1], axis=1)
+        self.low, self.high = float(y[first]), float(y[last])
+        self.breaks = curve.x
+        self.coefficients = np.moveaxis(curve.c, -1, 0)  # (4 rows, 4 powers, pieces)
+        self.centre = curve(0.0)
+        self.end_slopes = curve.derivative()([self.low, self.high])  # (4, 2)
+
+    def _pieces(self, y, slopes):
+        piece = np.minimum(np.searchsorted(self.breaks, y, side="right") - 1,
+                           self.breaks.size - 2)
+        dx = y - self.breaks[piece]
+        c = self.coefficients[:, :, piece]  # (4, 4, *y.shape)
+        values = ((c[:, 0] * dx + c[:, 1]) * dx + c[:, 2]) * dx + c[:, 3]
+        return values, ((3.0 * c[:, 0] * dx + 2.0 * c[:, 1]) * dx + c[:, 2]) if slopes else None
 
     def __call__(self, y, slopes=False):
         y = np.asarray(y, dtype=float)
         shape = (4,) + (1,) * y.ndim
         low, high = (self.end_slopes[:, k].reshape(shape) for k in (0, 1))
         inner = np.minimum(np.maximum(y, self.low), self.high)
-        # beyond the table's reach: continued with the end slopes
-        values = (self.curve(inner) - self.centre.reshape(shape)
+        values, d_values = self._pieces(inner, slopes)
+        # beyond the tread: continued with the end slopes
+        values = (values - self.centre.reshape(shape)
                   + low * np.minimum(y - self.low, 0.0) + high * np.maximum(y - self.high, 0.0))
         if not slopes:
             return values, None
-        d_values = np.where(y < self.low, low, self.slope(inner))
+        d_values = np.where(y < self.low, low, d_values)
         return values, np.where(y > self.high, high, d_values)
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from .. import _validate
 from ..vehicle import Vehicle
 from ..vehicle_file import load_vehicle
+from ..wheel_rail_settings import wheel_rail_settings
 from .bodies import body_model
 from .linear import LinearModel
 from .nonlinear import nonlinear_wheel_rail
@@ -187,6 +188,7 @@ class VehicleIOSystem(control.NonlinearIOSystem):
 
     def __init__(self, model, v=None):
         self.model = model
+        v = None if v is None else _validate.speed(v)
 
         def update(t, x, u, params):
             return model.rhs(x, u, _speed(params))
@@ -259,15 +261,21 @@ def nonlinear_system(vehicle, **wheel_rail):
     True
     """
     v = wheel_rail.pop("v", None)
-    from .settings import resolve  # noqa: E402  (placeholder until the settings land)
-    model = nonlinear_model(vehicle, **resolve(vehicle, wheel_rail))
-    return VehicleIOSystem(model, v=None if v is None else _validate.speed(v))
+    model = nonlinear_model_of(vehicle, wheel_rail)
+    return VehicleIOSystem(model, v=v)
 
 
 def nonlinear_model_of(vehicle, wheel_rail):
     """:func:`nonlinear_model` of a vehicle with its ``[wheel_rail]`` settings, overridden by
-    the keywords ``wheel_rail`` (docs/nonlinear.md "Settings")."""
-    from .settings import resolve  # noqa: E402  (placeholder until the settings land)
+    the keywords ``wheel_rail`` (:func:`railss.wheel_rail_settings`; docs/nonlinear.md
+    "Settings"). Friction is needed unless the creep law is linear; the flange's clearance and
+    stiffness always (a table gives its own clearance)."""
     if not isinstance(vehicle, Vehicle):
         vehicle = load_vehicle(vehicle)
-    return nonlinear_model(vehicle, **resolve(vehicle, wheel_rail))
+    settings = wheel_rail_settings(vehicle, **wheel_rail)
+    settings.require("flange_clearance", "flange_stiffness",
+                     *(() if settings.creep_law == "linear" else ("friction",)))
+    table = None if isinstance(settings.geometry, str) else settings.geometry
+    return nonlinear_model(vehicle, creep_law=settings.creep_law, friction=settings.friction,
+                           flange_clearance=settings.flange_clearance,
+                           flange_stiffness=settings.flange_stiffness, table=table)
