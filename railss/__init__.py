@@ -37,7 +37,7 @@ _API = {
                 "equivalent_conicity", "hertz_ellipse", "kalker_coefficients",
                 "creep_coefficients", "contact_parameters"),
     "contact.table": ("read_contact_table", "contact_table", "ContactTable"),
-    "wheel_rail_settings": ("wheel_rail_settings", "WheelRailSettings"),
+    "nonlinear_settings": ("wheel_rail_settings", "WheelRailSettings"),
     "hunting": ("ramp_down", "RampDown"),
     "study": ("StabilityStudy", "StabilityResults", "speed_grid", "conicity_grid"),
     "designs": ("factorial_design", "sample_design"),

@@ -396,7 +396,7 @@ class Vehicle:
         The settings of the nonlinear wheel-rail forces that a vehicle file's ``[wheel_rail]``
         gives, only those given (:data:`WHEEL_RAIL_KEYS`, checked by
         :func:`wheel_rail_value`); empty when it has none. Read-only, not part of equality;
-        :func:`railss.wheel_rail_settings.wheel_rail_settings` merges it with keywords and
+        :func:`railss.nonlinear_settings.wheel_rail_settings` merges it with keywords and
         defaults.
     m_c, I_cx, ... : float
         The numeric parameters of :data:`PARAMETERS`, in their units and valid ranges, all

@@ -24,7 +24,7 @@ LAYERS = (
     ("utilities", ("_validate", "_files", "_dense", "_progress", "_plotting", "_results", "config")),
     ("parameters and contact", ("vehicle", "contact")),
     ("loading", ("vehicle_file",)),
-    ("wheel-rail settings", ("wheel_rail_settings",)),
+    ("wheel-rail settings", ("nonlinear_settings",)),
     ("model", ("model",)),
     ("excitation", ("track",)),
     ("stability", ("stability",)),

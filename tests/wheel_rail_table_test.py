@@ -1,5 +1,5 @@
 """Contact tables (railss.contact.table) and the [wheel_rail] settings of the nonlinear forces
-(railss.vehicle, railss.wheel_rail_settings): issue 18 items 1 and 2.
+(railss.vehicle, railss.nonlinear_settings): issue 18 items 1 and 2.
 
 A table is read from the CSV that other programs write (y, delta_r in mm, the contact angles
 in rad) or made from railss.contact_geometry, and refused as profile files are; a vehicle
@@ -17,7 +17,7 @@ from railss import VehicleError
 from railss.contact.table import (MIN_TABLE_ROWS, ContactTable, contact_table,
                                   read_contact_table)
 from railss.vehicle import WHEEL_RAIL_KEYS, wheel_rail_value
-from railss.wheel_rail_settings import WheelRailSettings, wheel_rail_settings
+from railss.nonlinear_settings import WheelRailSettings, wheel_rail_settings
 
 HEADER = "y [mm],delta_r [mm],angle_left [rad],angle_right [rad]"
 
@@ -445,4 +445,4 @@ def test_layering_the_settings_are_not_loaded_by_the_vehicle_layer():
             "print(' '.join(sorted(m for m in sys.modules if m.startswith('railss'))))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True, env={**os.environ}).stdout.split()
-    assert "railss.wheel_rail_settings" not in loaded and "railss.vehicle_file" not in loaded
+    assert "railss.nonlinear_settings" not in loaded and "railss.vehicle_file" not in loaded

@@ -21,7 +21,7 @@ import numpy as np
 from .. import _validate
 from ..vehicle import Vehicle
 from ..vehicle_file import load_vehicle
-from ..wheel_rail_settings import wheel_rail_settings
+from ..nonlinear_settings import wheel_rail_settings
 from .bodies import body_model
 from .linear import LinearModel
 from .nonlinear import nonlinear_wheel_rail
