@@ -20,6 +20,7 @@ solvers, the linearisation and the shooting of periodic orbits use.
 """
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -226,26 +227,37 @@ class NonlinearWheelRail:
         """Indices of the wheelsets' ``psi`` in the coordinates."""
         return np.array([psi for _, psi in self.bodies.wheelset_coordinates])
 
+    @functools.cached_property
+    def _linear_rows(self):
+        """The creep forces before saturation and the yaw moment's unsaturated part as one
+        matrix on ``z = [delta_r, F_n, s_L sigma_L, s_R sigma_R, psi, y'/v, psi'/v]``:
+        rows ``X_L``, ``Y_L``, ``Y_R``, ``2 f23 xi - 2 f33 psi'/v - c_gpsi psi``
+        (docs/nonlinear.md "The forces"; ``xi = y'/v - psi``)."""
+        f11, f22, f23, f33 = self.f11, self.f22, self.f23, self.f33
+        return np.array([
+            [f11 / (2.0 * self.r0), 0, 0, 0, 0, 0, f11 * self.e],  # X_L = f11 kappa
+            [0, 0, f23, 0, f22, -f22, -f23],  # Y_L = -f22 xi - f23 (psi'/v - s_L sigma_L)
+            [0, 0, 0, f23, f22, -f22, -f23],
+            [0, 0, 0, 0, -2.0 * f23 - self.c_gpsi, 2.0 * f23, -2.0 * f33]])
+
     def _terms(self, y, psi, y_dot, psi_dot, v, slopes):
         """The forces and their intermediates over the wheelsets, the two wheels stacked on a
         first axis (left, right): docs/nonlinear.md "The forces". The right-hand side's hot
-        path: scalars are combined first, so each array operation is one numpy call."""
+        path: the linear combinations are one matrix product, so that a call is few numpy
+        operations (each costs about a microsecond on a few wheelsets)."""
         geometry, d_geometry = self.profile(y, slopes)
         inv_v = 1.0 / v
-        rate = psi_dot * inv_v  # psi'/v
-        xi = y_dot * inv_v - psi
-        # X_L = f11 kappa, kappa = delta_r / (2 r0) + e psi'/v; the right wheel's X is -X_L
-        x_l = geometry[0] * (self.f11 / (2.0 * self.r0)) + (self.f11 * self.e) * rate
-        # Y_w = -f22 xi - f23 (psi'/v - s_w sigma_w), both wheels at once
-        y_w = self.f23 * geometry[2:] - (self.f22 * xi + self.f23 * rate)
+        z = np.empty((7,) + np.shape(y))
+        z[:4], z[4], z[5], z[6] = geometry, psi, y_dot * inv_v, psi_dot * inv_v
+        combined = (self._linear_rows @ z.reshape(7, -1)).reshape((4,) + np.shape(y))
+        x_l, y_w = combined[0], combined[1:3]  # the right wheel's X is -x_l
         r = np.hypot(x_l, y_w)
         eps, d_eps = _saturation(r * (1.0 / (self.friction * self.Q)), self.creep_law, slopes)
-        # the flange's dead band; np.clip and ndarray.sum cost more on a few wheelsets
-        flange = self.flange_stiffness * np.copysign(
-            np.maximum(np.abs(y) - self.flange_clearance, 0.0), y)
-        lateral = eps[0] * y_w[0] + eps[1] * y_w[1] - geometry[1] - flange
-        yaw = ((2.0 * self.f23) * xi - self.e * x_l * (eps[0] + eps[1])
-               - (2.0 * self.f33) * rate - self.c_gpsi * psi)
+        lateral = eps[0] * y_w[0] + eps[1] * y_w[1] - geometry[1]
+        y_f = self.flange_clearance
+        if np.any(np.abs(y) > y_f):  # the flange's dead band
+            lateral -= self.flange_stiffness * np.copysign(np.maximum(np.abs(y) - y_f, 0.0), y)
+        yaw = combined[3] - self.e * x_l * (eps[0] + eps[1])
         return lateral, yaw, (d_geometry, x_l, y_w, r, eps, d_eps)
 
     def wheelset_forces(self, y, psi, y_dot, psi_dot, v):
