@@ -436,6 +436,10 @@ class Vehicle:
             wheel_rail = _wheel_rail_table(self.wheel_rail or {})
         except ValueError as error:
             raise VehicleError(f"{source}: {error}") from None
+        if wheel_rail.get("geometry") == "pair" and not self.contact_pair:
+            raise VehicleError(f"{source}: [wheel_rail] geometry = 'pair' needs the vehicle's "
+                               f"wheel/rail pair (a [contact] table naming wheel and rail), "
+                               f"and it has none: give 'uniform' or a contact table file")
         object.__setattr__(self, "wheel_rail", MappingProxyType(wheel_rail))
 
     # -- derived contact coefficients (docs/model.md "Wheel-rail forces")
@@ -476,7 +480,10 @@ class Vehicle:
         An unknown name raises :class:`VehicleError` naming it and the closest valid names.
         Changing a derived contact key (:data:`CONTACT_DERIVED`) or ``Q`` or ``r0`` of a
         vehicle with a :attr:`contact_pair` drops the pair (and the changed keys' notes of
-        their derivation): the values no longer come from the profiles.
+        their derivation): the values no longer come from the profiles. With it goes a
+        :attr:`wheel_rail` ``geometry = "pair"`` (unless ``wheel_rail`` is given too): the
+        pair's tables no longer match the changed keys, so the nonlinear forces fall back to
+        the uniform geometry of the vehicle's ``gamma`` and ``c_g``.
         """
         valid = _NUMERIC + _TEXT_KEYS + ("wheel_rail",)
         for key in changes:
@@ -490,6 +497,9 @@ class Vehicle:
                 if "notes" not in changes and _DERIVED_NOTE in notes.get(key, ""):
                     del notes[key]
             changes = {**changes, "notes": notes, "contact_pair": {}}
+            if "wheel_rail" not in changes and self.wheel_rail.get("geometry") == "pair":
+                changes["wheel_rail"] = {k: v for k, v in self.wheel_rail.items()
+                                         if k != "geometry"}
         return dataclasses.replace(self, **changes)
 
     def to_dict(self):
@@ -571,12 +581,6 @@ class Vehicle:
                 f"{', '.join(k for k in PARAMETER_GROUPS[group] if k not in _OPTIONAL_IN_TABLE)})"
                 for group in optional)
             raise VehicleError(f"{source}: missing key(s): {', '.join(missing)}{hint}")
-        if isinstance(values.get("wheel_rail"), dict) and not contact_pair \
-                and str(values["wheel_rail"].get("geometry", "")).strip().lower() == "pair":
-            raise VehicleError(f"{source}: [wheel_rail] geometry = 'pair' needs a [contact] "
-                               f"table that names a wheel/rail pair (wheel, rail); this one "
-                               f"gives the contact keys as numbers: give 'uniform' or a "
-                               f"contact table file")
         try:
             return cls(**values, contact_pair=contact_pair or {})
         except VehicleError as error:

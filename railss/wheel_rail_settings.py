@@ -181,9 +181,8 @@ def _geometry(value, vehicle):
         pair = vehicle.contact_pair
         if not pair:
             raise ValueError(f"geometry 'pair' needs the vehicle's wheel/rail pair, but vehicle "
-                             f"{vehicle.name!r} has none (its contact keys are numbers, or "
-                             f"replace() changed one): give 'uniform', a contact table file "
-                             f"or a ContactTable")
+                             f"{vehicle.name!r} has none (its contact keys are numbers): give "
+                             f"'uniform', a contact table file or a ContactTable")
         return _pair_table(pair["wheel"], pair["rail"], pair["gauge"], pair["inclination"],
                            pair["flange_back"], vehicle.r0, _stamp(pair["wheel"]),
                            _stamp(pair["rail"]))

@@ -359,17 +359,37 @@ def test_a_geometry_file_is_found_from_the_vehicle_file_and_checked_on_load(tmp_
 
 
 def test_geometry_pair_needs_a_pair():
-    with pytest.raises(VehicleError, match=r"^<dict>: \[wheel_rail\] geometry = 'pair' needs a "
-                       r"\[contact\] table that names a wheel/rail pair"):
+    with pytest.raises(VehicleError, match=r"^<dict>: vehicle 'seed': \[wheel_rail\] geometry = "
+                       r"'pair' needs the vehicle's wheel/rail pair \(a \[contact\] table naming "
+                       r"wheel and rail\), and it has none"):
         railss.vehicle_from_dict(_seed_data(geometry="pair"))
     with pytest.raises(ValueError, match=r"geometry 'pair' needs the vehicle's wheel/rail "
                        r"pair, but vehicle 'seed' has none"):
         wheel_rail_settings("seed", geometry="pair")
-    # a derived key changed: the pair is gone, and with it the pair's table
-    changed = railss.load_vehicle("manchester").replace(gamma=0.2)
-    assert changed.wheel_rail["geometry"] == "pair"
-    with pytest.raises(ValueError, match=r"has none .*replace\(\) changed one"):
-        wheel_rail_settings(changed)
+    seed = railss.load_vehicle("seed")
+    with pytest.raises(VehicleError, match=r"^vehicle 'seed': \[wheel_rail\] geometry = 'pair' "
+                       r"needs the vehicle's wheel/rail pair .* it has none"):
+        seed.replace(wheel_rail={"geometry": "pair"})
+
+
+def test_a_changed_contact_key_drops_the_pair_geometry_with_the_pair(tmp_path):
+    """The pair's tables no longer match a changed gamma (or Q, r0, ...): the nonlinear
+    forces fall back to uniform geometry, and the vehicle's file still loads."""
+    manchester = railss.load_vehicle("manchester")
+    for key in ("gamma", "Q"):
+        changed = manchester.replace(**{key: getattr(manchester, key) * 1.1})
+        assert not changed.contact_pair
+        assert dict(changed.wheel_rail) == {k: v for k, v in manchester.wheel_rail.items()
+                                            if k != "geometry"}
+        settings = wheel_rail_settings(changed)
+        assert settings.geometry == "uniform" and settings.flange_clearance is None
+        back = railss.load_vehicle(changed.to_toml(tmp_path / f"{key}.toml"))
+        assert back == changed and dict(back.wheel_rail) == dict(changed.wheel_rail)
+    # unless the settings are given with the change
+    kept = manchester.replace(k_px=2e7)
+    assert dict(kept.wheel_rail) == dict(manchester.wheel_rail)
+    given = manchester.replace(gamma=0.2, wheel_rail={"friction": 0.4})
+    assert dict(given.wheel_rail) == {"friction": 0.4}
 
 
 # -- the settings ----------------------------------------------------------------------------
