@@ -22,6 +22,7 @@ import difflib
 import math
 import re
 from collections.abc import Mapping
+from pathlib import PurePath
 from types import MappingProxyType
 
 import tomli_w
@@ -227,7 +228,12 @@ LAYOUTS = ("vehicle", "bogie", "wheelset")
 
 _TEXT_KEYS = ("name", "layout", "notes")
 
-# -- the [wheel_rail] table: settings of the nonlinear forces (docs/nonlinear.md) ------
+#: The keys derived from a vehicle file's wheel/rail pair (railss.vehicle_file, docs/contact.md
+#: section 5), and the words that begin their notes.
+CONTACT_DERIVED = ("gamma", "c_g", "c_gpsi", "chi_x", "chi_y", "chi_s", "chi_z")
+_DERIVED_NOTE = "derived (railss.contact)"
+
+# -- the [wheel_rail] table: settings of the nonlinear forces (docs/nonlinear.md) -------------
 #: The creep saturation laws of docs/nonlinear.md.
 CREEP_LAWS = ("johnson-vermeulen", "polach", "linear")
 #: The named geometries of ``[wheel_rail] geometry``: ``delta_r = 2 gamma y`` and ``c_g``
@@ -261,14 +267,16 @@ def wheel_rail_value(key, value):
         One of :data:`WHEEL_RAIL_KEYS` (an unknown one: ValueError with a did-you-mean).
     value : object
         ``friction`` a number in (0, 1] [-]; ``creep_law`` one of :data:`CREEP_LAWS` (any
-        case, spaces or underscores for the hyphen); ``geometry`` ``"uniform"``, ``"pair"`` or a contact table file path (a string
-        with a file suffix, e.g. ``"table.csv"``; it is not opened here);
-        ``flange_clearance`` [m] in [0, 0.1]; ``flange_stiffness`` [N/m], 0 or at least 1e4.
+        case, spaces or underscores for the hyphen); ``geometry`` ``"uniform"``, ``"pair"``
+        or a contact table file path (a string with a file suffix, e.g. ``"table.csv"``; it
+        is not opened here); ``flange_clearance`` [m] in [0, 0.1]; ``flange_stiffness``
+        [N/m], 0 or at least 1e4.
 
     Returns
     -------
     float or str
-        The number as a float, the law and the named geometry in lower case, a path as given.
+        The number as a float, the law and the named geometry in lower case, a path without
+        surrounding blanks.
 
     Raises
     ------
@@ -294,11 +302,11 @@ def wheel_rail_value(key, value):
         text = value.strip()
         if text.lower() in WHEEL_RAIL_GEOMETRIES:
             return text.lower()
-        if not text.rsplit("/", 1)[-1].rpartition(".")[1]:  # no file suffix: not a path
+        if not PurePath(text).suffix:  # no file suffix: a misspelt name, not a table file
             raise ValueError(f"geometry {value!r} is not {named} or a contact table file "
                              f"path (with its suffix, e.g. table.csv)"
                              + _validate.suggest(text.lower(), WHEEL_RAIL_GEOMETRIES))
-        return value
+        return text
     number = _WHEEL_RAIL_NUMBERS[key].check(value)
     if key == "flange_clearance" and number > _CLEARANCE_LIMIT:
         raise ValueError(f"flange_clearance = {number:g} m is not plausible (a wheelset's "
@@ -327,10 +335,6 @@ def _wheel_rail_table(table):
         except ValueError as error:
             raise ValueError(f"[wheel_rail] {error}") from None
     return {key: checked[key] for key in WHEEL_RAIL_KEYS if key in checked}
-#: The keys derived from a vehicle file's wheel/rail pair (railss.vehicle_file, docs/contact.md
-#: section 5), and the words that begin their notes.
-CONTACT_DERIVED = ("gamma", "c_g", "c_gpsi", "chi_x", "chi_y", "chi_s", "chi_z")
-_DERIVED_NOTE = "derived (railss.contact)"
 
 
 class VehicleError(ValueError):

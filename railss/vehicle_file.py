@@ -224,7 +224,7 @@ def _wheel_rail_geometry_file(data, source, vehicle_path):
     if not isinstance(geometry, str) or geometry.strip().lower() in WHEEL_RAIL_GEOMETRIES:
         return data
     try:
-        wheel_rail_value("geometry", geometry)  # a typo of 'uniform' is not a missing file
+        geometry = wheel_rail_value("geometry", geometry)  # 'unifrom' is no missing file
     except ValueError as error:
         raise VehicleError(f"{source}: [wheel_rail] {error}") from None
     folder = (vehicle_path.parent if vehicle_path is not None
