@@ -181,6 +181,8 @@ def test_a_table_made_in_python_is_checked_in_si():
         table.y[0] = 1.0  # read-only
     assert ContactTable(*rows.T, flange_clearance=0.005).flange_clearance == (-0.005, 0.005)
     assert ContactTable(*rows.T, flange_clearance=(None, 0.004)).nearest_flange == 0.004
+    assert ContactTable(*rows.T, flange_clearance=(-math.inf, 0.004)).flange_clearance == (
+        None, 0.004)
     with pytest.raises(ValueError, match=r"beyond any wheelset's play: give metres"):
         ContactTable(*_rows().T)  # millimetres
     with pytest.raises(ValueError, match=r"low <= 0 <= high"):

@@ -58,8 +58,8 @@ class ContactTable:
         leans towards the track centre (docs/nonlinear.md), each in (-pi/2, pi/2).
     flange_clearance : (float or None, float or None) or float, optional
         The displacements nearest the centre where flange contact begins [m]: to the right
-        (negative) and to the left (positive), None on a side the table never reaches it; a
-        float ``c`` is ``(-c, c)``. Default: where a contact angle first exceeds
+        (negative) and to the left (positive), None (or -inf / inf) on a side the table never
+        reaches it; a float ``c`` is ``(-c, c)``. Default: where a contact angle first exceeds
         :data:`railss.contact.geometry.FLANGE_ANGLE` (45 degrees) on each side.
     source : str
         Where the table comes from.
@@ -113,8 +113,9 @@ class ContactTable:
         if len(value) != 2:
             raise ValueError(f"{name}: flange_clearance must be (low, high) [m] or one "
                              f"clearance, got {_validate.show(value)}")
-        low, high = (None if v is None else _validate.number(v, f"{name}: flange_clearance",
-                                                             "m") for v in value)
+        # -inf / inf: never reached, as ContactGeometry.y_flange says it
+        low, high = (None if v is None or (isinstance(v, float) and math.isinf(v)) else
+                     _validate.number(v, f"{name}: flange_clearance", "m") for v in value)
         if (low is not None and low > 0) or (high is not None and high < 0):
             raise ValueError(f"{name}: flange_clearance (low, high) must have low <= 0 <= "
                              f"high [m], got {_validate.show(tuple(value))}")
