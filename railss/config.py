@@ -41,7 +41,8 @@ Keys are ``"topic.name"``:
     ``pole_step``, the largest step in time constants ``1/|p|`` of the fastest pole.
 ``nonlinear.*``
     The nonlinear vehicle's simulation (:func:`railss.simulate_nonlinear`, docs/nonlinear.md
-    "Simulation"): ``method``, ``rtol``, ``atol`` of scipy's ``solve_ivp``, and
+    "Simulation"): ``method`` (``"odeint"``, scipy's LSODA, or a method of ``solve_ivp``),
+    ``rtol``, ``atol``, and
     ``derailment`` [m], how far beyond its flange clearance a wheelset has climbed the rail.
 ``ramp_down.*``
     The ramp-down test (:func:`railss.ramp_down`): ``start`` (the start speed over the linear
@@ -116,9 +117,9 @@ _DEFAULTS = {
 
     # the nonlinear vehicle's simulation (docs/nonlinear.md "Simulation"): scipy's solve_ivp
     # method and tolerances, and how far beyond its flange clearance a wheelset has derailed
-    "nonlinear.method": "LSODA",
+    "nonlinear.method": "odeint",
     "nonlinear.rtol": 1e-6,
-    "nonlinear.atol": 1e-9,
+    "nonlinear.atol": 1e-8,
     "nonlinear.derailment": 0.02,
     # the ramp-down test (docs/nonlinear.md "The ramp-down test"): the start speed over the
     # linear critical speed, the end speed over the start, the amplitude below which the

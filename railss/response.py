@@ -14,7 +14,10 @@ convention is one-sided in the spatial wavenumber Omega [rad/m], S in [m^2/(rad/
 (docs/response.md "PSD convention"), and docs/response.md states every convention of this module.
 """
 
+import contextlib
 import math
+import os
+import sys
 import warnings
 
 import control
@@ -708,7 +711,7 @@ def _ivp_options(method, rtol, atol):
     method = defaults["nonlinear.method"] if method is None else method
     if method not in _IVP_METHODS:
         raise ValueError(f"unknown method {method!r}{_validate.suggest(str(method), _IVP_METHODS)}"
-                         f" (scipy's solve_ivp: {', '.join(_IVP_METHODS)})")
+                         f" (scipy's odeint, or solve_ivp's {', '.join(_IVP_METHODS[1:])})")
     rtol = _validate.number(defaults["nonlinear.rtol"] if rtol is None else rtol, "rtol",
                             positive=True)
     atol = _validate.number(defaults["nonlinear.atol"] if atol is None else atol, "atol",
@@ -716,8 +719,28 @@ def _ivp_options(method, rtol, atol):
     return method, rtol, atol
 
 
-#: solve_ivp's methods; the implicit ones get the model's exact Jacobian.
-_IVP_METHODS = ("LSODA", "Radau", "BDF", "RK45", "DOP853", "RK23")
+#: The integrators: scipy's odeint (LSODA with its own Fortran loop over steps: the default,
+#: docs/nonlinear.md "Simulation" says why) and solve_ivp's methods; the implicit ones, and
+#: LSODA's stiff mode, get the model's exact Jacobian.
+_IVP_METHODS = ("odeint", "LSODA", "Radau", "BDF", "RK45", "DOP853", "RK23")
+
+
+@contextlib.contextmanager
+def _fortran_output_to_stderr():
+    """odeint's LSODA writes its warnings from Fortran to file descriptor 1: send them to
+    stderr, so that a command's stdout (its JSON) stays clean."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        os.dup2(2, 1)
+    except (OSError, ValueError, AttributeError):  # no real descriptors (a notebook): leave them
+        yield
+        return
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 class _Signals:
@@ -743,10 +766,9 @@ class _Signals:
 
 def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=None,
                segment=None):
-    """solve_ivp of the nonlinear model, the states at every time of the grid ``t``; in
-    segments of ``segment`` seconds when a progress bar is shown or ``stop(times, states)``
-    (those so far) may end the run early. Returns ``(states, k_end)``."""
-    from scipy.integrate import solve_ivp  # noqa: E402  (scipy.integrate: simulation only)
+    """The nonlinear model integrated (:func:`_solve`), the states at every time of the grid
+    ``t``; in segments of ``segment`` seconds when a progress bar is shown or ``stop(times,
+    states)`` (those so far) may end the run early. Returns ``(states, k_end)``."""
 
     def rhs(time, x):
         eta, v = signals(time)
@@ -756,9 +778,6 @@ def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=N
         eta, v = signals(time)
         return model.state_jacobian(x, eta, v)[0]
 
-    options = dict(method=method, rtol=rtol, atol=atol)
-    if method in ("LSODA", "Radau", "BDF"):
-        options["jac"] = jac
     states = np.empty((x0.size, t.size))
     states[:, 0] = x0
     per = t.size - 1 if segment is None else max(1, int(round(segment / (t[1] - t[0]))))
@@ -768,21 +787,40 @@ def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=N
     try:
         while k < t.size - 1:
             end = min(k + per, t.size - 1)
-            with np.errstate(over="ignore", invalid="ignore"):
-                solution = solve_ivp(rhs, (t[k], t[end]), x, t_eval=t[k + 1:end + 1], **options)
-            if solution.status < 0 or not np.all(np.isfinite(solution.y)):
-                raise ValueError(f"the nonlinear simulation failed at t = {solution.t[-1]:.4g} "
-                                 f"s: {solution.message}")
-            states[:, k + 1:end + 1] = solution.y
+            states[:, k + 1:end + 1] = _solve(rhs, jac, x, t[k:end + 1], method, rtol, atol)
             if bar is not None:
                 bar.update(round(t[end] - t[k], 3))
-            k, x = end, solution.y[:, -1]
+            k, x = end, states[:, end]
             if stop is not None and stop(t[:k + 1], states[:, :k + 1]):
                 break
     finally:
         if bar is not None:
             bar.close()
     return states, k
+
+
+def _solve(rhs, jac, x, t, method, rtol, atol):
+    """The states at the times ``t[1:]`` from ``x`` at ``t[0]``, shape ``(n, len(t) - 1)``."""
+    from scipy.integrate import odeint, solve_ivp  # noqa: E402  (simulation only)
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        if method == "odeint":
+            with _fortran_output_to_stderr():
+                y, info = odeint(rhs, x, t, Dfun=jac, tfirst=True, rtol=rtol, atol=atol,
+                                 full_output=True, mxstep=100_000)
+            ok, reached, message = info["message"] == "Integration successful.", t[-1], \
+                info["message"]
+            y = y[1:].T
+        else:
+            options = dict(jac=jac) if method in ("LSODA", "Radau", "BDF") else {}
+            solution = solve_ivp(rhs, (t[0], t[-1]), x, method=method, rtol=rtol, atol=atol,
+                                 t_eval=t[1:], **options)
+            ok, y, message = solution.status == 0, solution.y, solution.message
+            reached = solution.t[-1] if solution.t.size else t[0]
+    if not ok or y.shape[1] != t.size - 1 or not np.all(np.isfinite(y)):
+        raise ValueError(f"the nonlinear simulation failed between t = {t[0]:.4g} and "
+                         f"{reached:.4g} s: {' '.join(str(message).split())}")
+    return y
 
 
 def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=None,
@@ -814,8 +852,10 @@ def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=
     x_start : float, optional
         Position of the carbody centre on the track at ``t = 0`` [m], as :func:`simulate`.
     method, rtol, atol : optional
-        scipy's ``solve_ivp`` method and tolerances (``defaults["nonlinear.method"]`` ...);
-        the implicit methods get the exact Jacobian.
+        The integrator: ``"odeint"`` (scipy's LSODA, the default: ``defaults["nonlinear.
+        method"]``) or a method of scipy's ``solve_ivp``; the implicit ones get the exact
+        Jacobian. Its tolerances (``defaults["nonlinear.rtol"]``, ``["nonlinear.atol"]`` [m,
+        rad, ...]).
     progress : bool or None
         A progress bar over simulated time (True, False, None: on a terminal).
     stop : callable, optional

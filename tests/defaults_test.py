@@ -217,7 +217,7 @@ KEY_CHECKS = {
     "track.points_per_wavelength": (lambda mp: track.random_profile("fra5", seed=1).x.size, 16),
     "simulate.samples_per_wavelength": (_simulate_dt(0.5), 20),
     "simulate.pole_step": (_simulate_dt(20.0), 0.25),
-    "nonlinear.method": (_nonlinear_end, "Radau"),
+    "nonlinear.method": (_nonlinear_end, "LSODA"),
     "nonlinear.rtol": (_nonlinear_end, 1e-3),
     "nonlinear.atol": (_nonlinear_end, 1e-4),
     "nonlinear.derailment": (_derailed, 1e-4),
@@ -357,6 +357,7 @@ COINCIDENCES = {
     ("variants.FORMAT", None, "critical_speed.v_min"),  # 1: the version of a study's files
     ("variants.CHUNK", None, "sobol.num_resamples"),  # 200: variants per chunk of a study
     ("ramp_down", "rate", "critical_speed.v_min"),  # 1 m/s per s, the literal default
+    ("stability.RTOL", None, "nonlinear.atol"),  # 1e-8: the eigenvalue test's own tolerance
 }
 
 
