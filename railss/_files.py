@@ -19,6 +19,7 @@ import json
 import os
 import secrets
 import shutil
+import stat
 import time
 from pathlib import Path
 
@@ -27,8 +28,8 @@ try:
 except ImportError:  # pragma: no cover - not POSIX: the process id alone tells ownership
     fcntl = None
 
-__all__ = ["OutputError", "check_file", "check_figure", "atomic", "write_bytes", "write_text",
-           "save_figure", "write_csv", "Staging", "clean_stale"]
+__all__ = ["OutputError", "check_file", "check_figure", "check_folder", "atomic", "write_bytes",
+           "write_text", "save_figure", "write_csv", "Staging", "clean_stale"]
 
 #: Lock file inside a staging directory: held (flock) for as long as its writer lives.
 LOCK = ".railss-lock"
@@ -43,29 +44,121 @@ class OutputError(ValueError):
 def _follow(path):
     """The path to write: a symlink's target (so the link survives), else the path itself."""
     path = Path(path)
-    return path.resolve() if path.is_symlink() else path
+    if not path.is_symlink():
+        return path
+    try:
+        return path.resolve()
+    except (OSError, RuntimeError):  # a loop (RuntimeError before Python 3.13)
+        raise OutputError(f"{os.fspath(path)!r} is a symbolic link that cannot be followed "
+                          "(a loop); railss never replaces a link: remove it or give another "
+                          "name") from None
+
+
+#: What a path that is not a regular file is, for the messages (stat.S_IFMT -> words).
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+          (stat.S_ISSOCK, "a socket"))
+
+
+def _kind(path):
+    """None if ``path`` (its links followed) is a regular file or nothing; else what it is,
+    in words ("a character device"). A path that cannot be examined is left to the write."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):  # missing, a dangling link, a name too long, a NUL byte
+        return None
+    if stat.S_ISREG(mode):
+        return None
+    return next((words for test, words in _KINDS if test(mode)), "not a regular file")
+
+
+def _unwritable(folder):
+    """Why no file can be made in the existing directory ``folder`` (None if one can)."""
+    if os.access(folder, os.W_OK | os.X_OK):
+        return None
+    try:
+        if os.statvfs(folder).f_flag & os.ST_RDONLY:
+            return f"the directory {str(folder)!r} is on a read-only file system"
+    except OSError:
+        pass
+    return f"the directory {str(folder)!r} is not writable (permission denied)"
+
+
+def _refuse(text, target, what):
+    """The one-line refusal of ``target`` (``text`` as the user named it) as an output file:
+    a directory or any other file that is not a regular one (a device, a FIFO, a socket),
+    which railss never replaces; a missing or unwritable directory. None if writable."""
+    where = f"{what}: {text!r}" if what else repr(text)
+    kind = _kind(text) or _kind(target)  # text: /dev/stdout's kind, not its link's name
+    if kind == "a directory":
+        return f"{where} is a directory; give a file name in it"
+    if kind is not None:
+        return (f"{where} is {kind}, not a regular file; railss writes only regular files "
+                "(and never replaces anything else): give a file name")
+    if not target.parent.is_dir():
+        return (f"{what + ': ' if what else ''}the directory {str(target.parent)!r} of "
+                f"{text!r} does not exist")
+    reason = _unwritable(target.parent)
+    if reason is not None:
+        return f"{where} cannot be written: {reason}"
+    return None
 
 
 def check_file(path, what="--out", suffixes=None):
     """Check, before any computation, that ``path`` can name an output file; return it.
 
-    Refuses an empty name, a name ending in a separator, an existing directory, a missing
-    parent directory and (with ``suffixes``) a file type not among them.
+    Refuses an empty name, a name ending in a separator, an existing directory, a path that
+    exists and is not a regular file (a device such as ``/dev/full``, a FIFO, a socket: never
+    replaced), a missing or unwritable parent directory and (with ``suffixes``) a file type
+    not among them.
     """
     text = os.fspath(path)
     if not text or text.endswith((os.sep, "/")) or Path(text).name in ("", ".", ".."):
         example = ".csv" if not suffixes else ".png" if ".png" in suffixes else suffixes[0]
         raise OutputError(f"{what}: {text!r} names no file; give a file name such as "
                           f"out{example}")
-    target = _follow(text)
-    if target.is_dir():
-        raise OutputError(f"{what}: {text!r} is a directory; give a file name in it")
-    if not target.parent.is_dir():
-        raise OutputError(f"{what}: the directory {str(target.parent)!r} of {text!r} does not "
-                          "exist")
+    try:
+        target = _follow(text)
+    except OutputError as error:
+        raise OutputError(f"{what}: {error}") from None
+    problem = _refuse(text, target, what)
+    if problem is not None:
+        raise OutputError(problem)
     if suffixes is not None and target.suffix.lower() not in suffixes:
         raise OutputError(f"{what}: {text!r} has no known file type; end it in one of "
                           f"{', '.join(sorted(suffixes))}")
+    return Path(text)
+
+
+def _not_a_folder(text, target):
+    """What ``target`` (``text`` as named) is when it exists and is not a directory, else
+    None."""
+    kind = _kind(text) or _kind(target) or ("a file" if os.path.lexists(target) else None)
+    return None if kind == "a directory" else kind
+
+
+def check_folder(path, what="--out"):
+    """Check, before any computation, that ``path`` can name a directory output built beside
+    it and installed (:class:`Staging`, the report); return it. Refuses an existing path that
+    is not a directory, and a directory in which nothing can be written (read-only, no
+    permission): ``path`` and its parent when it exists, else its nearest existing parent."""
+    text = os.fspath(path)
+    try:
+        target = _follow(text) if text else Path(".")
+    except OutputError as error:
+        raise OutputError(f"{what}: {error}") from None
+    kind = _not_a_folder(text, target)
+    if kind is not None:
+        raise OutputError(f"{what}: {text!r} is {kind}, not a directory; choose another "
+                          "directory")
+    folder = target
+    while not folder.is_dir() and folder != folder.parent:
+        folder = folder.parent  # made on install: the nearest existing parent decides
+    reason = _unwritable(folder)
+    if reason is None and folder == target and target.parent.is_dir():
+        reason = _unwritable(target.parent)  # where the staging directory goes
+    if reason is not None:
+        raise OutputError(f"{what}: {text!r} cannot be written: {reason}")
     return Path(text)
 
 
@@ -88,25 +181,50 @@ def atomic(path, overwrite=True):
     """Yield a temporary path beside ``path``; when the block ends without error, rename it
     over ``path``. On an error nothing at ``path`` changes and the temporary is removed.
 
-    ``overwrite=False`` refuses (FileExistsError) a path that exists.
+    ``overwrite=False`` refuses (FileExistsError) a path that exists. A path that exists and
+    is not a regular file (a directory, a device, a FIFO, a socket) is refused
+    (:class:`OutputError`) before the block runs, as is a missing or unwritable directory;
+    a failure of the write itself (a full disk) is an OSError naming ``path``, not the
+    temporary.
     """
+    text = os.fspath(path)
     target = _follow(path)
     if not overwrite and (target.exists() or Path(path).is_symlink()):
         raise FileExistsError(errno.EEXIST, "file exists; remove it first", str(path))
-    if target.is_dir():
-        raise OutputError(f"{path} is a directory; give a file name")
+    problem = _refuse(text, target, None)
+    if problem is not None:
+        raise OutputError(problem)
     clean_stale(target)
     temporary = target.parent / (_stage_name(target) + target.suffix)
     try:
         yield temporary
         if not overwrite and target.exists():  # appeared meanwhile: keep it
             raise FileExistsError(errno.EEXIST, "file exists; remove it first", str(path))
+        kind = _kind(target)
+        if kind is not None:  # appeared meanwhile: never replaced
+            raise OutputError(_refuse(text, target, None))
         if target.exists():  # keep the permissions of the file replaced
             os.chmod(temporary, target.stat().st_mode & 0o7777)
         os.replace(temporary, target)
+    except OSError as error:
+        if error.filename is not None and str(error.filename) != str(temporary):
+            raise  # about another file (or ours, FileExistsError): as it is
+        raise _named(error, text, target) from error
     finally:
         with contextlib.suppress(FileNotFoundError):
             temporary.unlink()
+
+
+def _named(error, text, target):
+    """``error`` of writing the hidden temporary of ``target`` said of ``text``, the path the
+    user named, with the reason (the same OSError subclass and errno)."""
+    if error.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        reason = _unwritable(target.parent) or (error.strerror or "permission denied").lower()
+    else:
+        reason = error.strerror or str(error)
+    named = type(error)(f"{text!r} cannot be written: {reason}")
+    named.errno = error.errno
+    return named
 
 
 def write_with(path, write, overwrite=True):
@@ -223,11 +341,16 @@ def _tree(folder):
 class Staging:
     """A hidden directory beside ``out`` (its target, if ``out`` is a symlink) in which a
     directory output is built, then installed by :meth:`install` or dropped by
-    :meth:`discard`. Stale staging directories of the same target are removed first.
+    :meth:`discard`. Stale staging directories of the same target are removed first. An
+    ``out`` that exists and is not a directory is refused (:class:`OutputError`).
     """
 
     def __init__(self, out):
         self.out = _follow(out)
+        kind = _not_a_folder(os.fspath(out), self.out)
+        if kind is not None:
+            raise OutputError(f"{os.fspath(out)!r} is {kind}, not a directory; choose another "
+                              "directory")
         self.out.parent.mkdir(parents=True, exist_ok=True)
         clean_stale(self.out)
         self.path = self.out.parent / _stage_name(self.out)
@@ -246,14 +369,16 @@ class Staging:
         shutil.rmtree(self.path, ignore_errors=True)
 
     def install(self, marker):
-        """Move the finished directory into place at ``out``.
+        """Move the finished directory into place at ``out``, whole or not at all.
 
         ``marker`` names the JSON file that marks the directory as railss's; the list of every
         entry written is added to it. ``out`` missing, empty, or holding nothing but what the
         previous install wrote: replaced whole (old renamed aside, new renamed in). Otherwise
         (the user added files, or ``force`` into a user's directory) each new file replaces
         its namesake, files the previous install wrote and this one did not are removed, and
-        every other file stays.
+        every other file stays. Every target is checked before anything moves (a directory of
+        the user's where a file goes, a file where a folder goes: :class:`OutputError`, ``out``
+        untouched); should a move still fail, every file moved is put back as it was.
         """
         (self.path / LOCK).unlink()
         written = sorted(_tree(self.path))
@@ -272,7 +397,7 @@ class Staging:
             if not inside and present <= previous:
                 self._swap()
             else:
-                self._merge(present, previous, written, marker)
+                self._merge(previous, written, marker)
         finally:
             self._release()
 
@@ -287,14 +412,61 @@ class Staging:
             raise
         shutil.rmtree(aside, ignore_errors=True)
 
-    def _merge(self, present, previous, written, marker):
+    def _check_merge(self, files, folders):
+        """Refuse, before anything moves, a merge that would fail midway: a directory (or a
+        device, a FIFO) where a file goes, a file where a folder goes, a folder in which
+        nothing can be written."""
+        out = self.out
+        for name in folders:
+            path = out / name
+            if not os.path.lexists(path):
+                continue  # made on install
+            kind = _kind(path) or ("a file" if path.exists() else "a broken link")
+            if kind != "a directory":
+                raise OutputError(f"{str(out / name)!r} is {kind} where railss writes a "
+                                  "folder; move it away (nothing was changed)")
+        for name in files:
+            target = out / name
+            if target.is_symlink():  # a link is replaced, what it points to is not touched
+                continue
+            kind = _kind(target)
+            if kind is not None:
+                raise OutputError(f"{str(target)!r} is {kind} where railss writes a "
+                                  "file; move it away (nothing was changed)")
+        for folder in sorted({(out / name).parent for name in files}):
+            if folder.is_dir():
+                reason = _unwritable(folder)
+                if reason is not None:
+                    raise OutputError(f"{str(out)!r} cannot be written: {reason} (nothing "
+                                      "was changed)")
+
+    def _merge(self, previous, written, marker):
         out = self.out
         files = [p for p in written if not (self.path / p).is_dir()]
-        for name in sorted(files, key=lambda p: p == marker):  # the marker last
-            target = out / name
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(self.path / name, target)
-        # what the previous install wrote and this one did not: railss's, so removed
+        folders = [p for p in written if (self.path / p).is_dir()]
+        self._check_merge(files, folders)
+        aside = out.parent / _stage_name(out, "old")  # the files replaced, until all is in
+        aside.mkdir()
+        moved, made = [], []  # (name, whether its old file is aside); folders made in out
+        try:
+            for name in sorted(files, key=lambda p: p == marker):  # the marker last
+                target = out / name
+                for folder in reversed(target.relative_to(out).parents[:-1]):
+                    if not (out / folder).is_dir():
+                        (out / folder).mkdir()
+                        made.append(out / folder)
+                kept = target.is_symlink() or target.exists()
+                if kept:
+                    (aside / name).parent.mkdir(parents=True, exist_ok=True)
+                    os.replace(target, aside / name)
+                moved.append((name, kept))
+                os.replace(self.path / name, target)
+        except BaseException:
+            self._roll_back(moved, made, aside)
+            raise
+        shutil.rmtree(aside, ignore_errors=True)
+        # what the previous install wrote and this one did not: railss's, so removed, now that
+        # the new one is in whole
         for name in sorted(previous - set(written) - {marker}, reverse=True):
             path = out / name
             with contextlib.suppress(OSError):
@@ -303,6 +475,33 @@ class Staging:
                 else:
                     path.unlink()
         shutil.rmtree(self.path, ignore_errors=True)
+
+    def _roll_back(self, moved, made, aside):
+        """Put back every file a failed merge replaced (newest first) and remove the folders
+        it made; what cannot be put back stays in ``aside``, renamed so that no cleaning
+        removes it, and the error says where."""
+        out, lost = self.out, []
+        for name, kept in reversed(moved):
+            target = out / name
+            try:
+                if not os.path.lexists(self.path / name):  # the new file arrived: it goes
+                    target.unlink()
+                if kept:
+                    os.replace(aside / name, target)
+            except OSError:
+                lost.append(name)
+        for folder in reversed(made):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        if not lost:
+            shutil.rmtree(aside, ignore_errors=True)
+            return
+        keep = out.parent / f".{out.name}.railss-previous-{secrets.token_hex(4)}"
+        with contextlib.suppress(OSError):
+            os.replace(aside, keep)
+        raise OSError(f"the install into {str(out)!r} failed and {len(lost)} of its previous "
+                      f"files could not be put back ({lost[0]}, ...); they are in "
+                      f"{str(keep)!r}")
 
 
 def written_by_railss(folder, marker):

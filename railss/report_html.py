@@ -719,10 +719,13 @@ def _vehicle_argument(study, out):
 # -- the directory: checked, built aside, installed through railss._files --------------------
 
 def _check_target(out, force):
-    """Refuse a target that is a file, or a non-empty directory that is not a report."""
+    """Refuse a target that is a file (or a device, a FIFO), a directory in which nothing can
+    be written (read-only, no permission), or a non-empty directory that is not a report."""
     real = out.resolve() if out.is_symlink() else out  # a link to a report: its target
-    if real.exists() and not real.is_dir():
-        raise ReportError(f"{out} exists and is not a directory; choose another --out")
+    try:
+        _files.check_folder(out, "the report directory")
+    except _files.OutputError as error:
+        raise ReportError(str(error)) from None
     if (real.is_dir() and any(real.iterdir()) and not (real / MARKER).is_file()
             and not force):
         raise ReportError(f"{out} is a non-empty directory that is not a railss report (no "
@@ -734,14 +737,18 @@ def _write_directory(out, force, fill):
     """Check ``out``, let ``fill(tmp)`` write the report into a staging directory beside it,
     and install that at ``out`` (:class:`railss._files.Staging`: files an earlier report wrote
     are replaced or removed, every other file is kept); on any failure the staging directory
-    goes and ``out`` stays as it was. The one place the report touches the file system."""
+    goes and ``out`` stays as it was: the install is checked whole before anything moves,
+    and put back should a move still fail. The one place the report touches the file system."""
     _check_target(out, force)
     staging = _files.Staging(out)  # beside out; stale ones of killed runs are removed
     try:
         (staging.path / "figures").mkdir()
         (staging.path / "data").mkdir()
         fill(staging.path)
-        staging.install(MARKER)
+        try:
+            staging.install(MARKER)
+        except _files.OutputError as error:  # a user's folder where a file goes, say
+            raise ReportError(str(error)) from None
     except BaseException:
         staging.discard()
         plt.close("all")
