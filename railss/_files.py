@@ -104,6 +104,11 @@ def _refuse(text, target, what):
     return None
 
 
+def _no_name(text):
+    """Whether ``text`` names no file: empty, ending in a separator, ``.`` or ``..``."""
+    return not text or text.endswith((os.sep, "/")) or Path(text).name in ("", ".", "..")
+
+
 def check_file(path, what="--out", suffixes=None):
     """Check, before any computation, that ``path`` can name an output file; return it.
 
@@ -113,7 +118,7 @@ def check_file(path, what="--out", suffixes=None):
     not among them.
     """
     text = os.fspath(path)
-    if not text or text.endswith((os.sep, "/")) or Path(text).name in ("", ".", ".."):
+    if _no_name(text):
         example = ".csv" if not suffixes else ".png" if ".png" in suffixes else suffixes[0]
         raise OutputError(f"{what}: {text!r} names no file; give a file name such as "
                           f"out{example}")
@@ -137,28 +142,36 @@ def _not_a_folder(text, target):
     return None if kind == "a directory" else kind
 
 
-def check_folder(path, what="--out"):
-    """Check, before any computation, that ``path`` can name a directory output built beside
-    it and installed (:class:`Staging`, the report); return it. Refuses an existing path that
-    is not a directory, and a directory in which nothing can be written (read-only, no
-    permission): ``path`` and its parent when it exists, else its nearest existing parent."""
-    text = os.fspath(path)
-    try:
-        target = _follow(text) if text else Path(".")
-    except OutputError as error:
-        raise OutputError(f"{what}: {error}") from None
+def _folder_problem(text, target):
+    """Why ``target`` (``text`` as named) cannot be a directory output built beside it and
+    installed (:class:`Staging`), in words; None if it can."""
+    if not text:
+        return "'' names no directory; give a directory name such as report"
     kind = _not_a_folder(text, target)
     if kind is not None:
-        raise OutputError(f"{what}: {text!r} is {kind}, not a directory; choose another "
-                          "directory")
+        return f"{text!r} is {kind}, not a directory; choose another directory"
     folder = target
     while not folder.is_dir() and folder != folder.parent:
         folder = folder.parent  # made on install: the nearest existing parent decides
     reason = _unwritable(folder)
     if reason is None and folder == target and target.parent.is_dir():
         reason = _unwritable(target.parent)  # where the staging directory goes
-    if reason is not None:
-        raise OutputError(f"{what}: {text!r} cannot be written: {reason}")
+    return None if reason is None else f"{text!r} cannot be written: {reason}"
+
+
+def check_folder(path, what="--out"):
+    """Check, before any computation, that ``path`` can name a directory output built beside
+    it and installed (:class:`Staging`, the report); return it. Refuses no name (``""``), an
+    existing path that is not a directory, and a directory in which nothing can be written
+    (read-only, no permission): ``path`` and its parent when it exists, else its nearest
+    existing parent."""
+    text = os.fspath(path)
+    try:
+        problem = _folder_problem(text, _follow(text))
+    except OutputError as error:  # a symlink loop
+        problem = str(error)
+    if problem is not None:
+        raise OutputError(f"{what}: {problem}")
     return Path(text)
 
 
@@ -188,6 +201,8 @@ def atomic(path, overwrite=True):
     temporary.
     """
     text = os.fspath(path)
+    if _no_name(text):
+        raise OutputError(f"{text!r} names no file; give a file name")
     target = _follow(path)
     if not overwrite and (target.exists() or Path(path).is_symlink()):
         raise FileExistsError(errno.EEXIST, "file exists; remove it first", str(path))
@@ -342,15 +357,16 @@ class Staging:
     """A hidden directory beside ``out`` (its target, if ``out`` is a symlink) in which a
     directory output is built, then installed by :meth:`install` or dropped by
     :meth:`discard`. Stale staging directories of the same target are removed first. An
-    ``out`` that exists and is not a directory is refused (:class:`OutputError`).
+    ``out`` that is not a directory output (see :func:`check_folder`) is refused
+    (:class:`OutputError`).
     """
 
     def __init__(self, out):
         self.out = _follow(out)
-        kind = _not_a_folder(os.fspath(out), self.out)
-        if kind is not None:
-            raise OutputError(f"{os.fspath(out)!r} is {kind}, not a directory; choose another "
-                              "directory")
+        problem = _folder_problem(os.fspath(out), self.out)
+        if problem is not None:
+            raise OutputError(problem)
+        self._made = [p for p in self.out.parents if not p.is_dir()]  # removed by discard
         self.out.parent.mkdir(parents=True, exist_ok=True)
         clean_stale(self.out)
         self.path = self.out.parent / _stage_name(self.out)
@@ -364,9 +380,13 @@ class Staging:
             self._lock.close()
 
     def discard(self):
-        """Remove the staging directory and everything in it."""
+        """Remove the staging directory and everything in it, and the parent folders it
+        made for ``out`` if they are still empty."""
         self._release()
         shutil.rmtree(self.path, ignore_errors=True)
+        for folder in self._made:  # deepest first
+            with contextlib.suppress(OSError):
+                folder.rmdir()
 
     def install(self, marker):
         """Move the finished directory into place at ``out``, whole or not at all.

@@ -721,11 +721,11 @@ def _vehicle_argument(study, out):
 def _check_target(out, force):
     """Refuse a target that is a file (or a device, a FIFO), a directory in which nothing can
     be written (read-only, no permission), or a non-empty directory that is not a report."""
-    real = out.resolve() if out.is_symlink() else out  # a link to a report: its target
     try:
         _files.check_folder(out, "the report directory")
     except _files.OutputError as error:
         raise ReportError(str(error)) from None
+    real = out.resolve() if out.is_symlink() else out  # a link to a report: its target
     if (real.is_dir() and any(real.iterdir()) and not (real / MARKER).is_file()
             and not force):
         raise ReportError(f"{out} is a non-empty directory that is not a railss report (no "

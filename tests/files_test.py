@@ -402,3 +402,34 @@ def test_17_a_read_only_directory_for_root_without_its_override(tmp_path):
     line = one_line(done.stderr, "sweep")
     assert "l.csv' cannot be written: the directory" in line and "not writable" in line
     assert os.listdir(folder) == []
+
+
+# -- found by tests/fuzz_files_test.py ------------------------------------------------------------
+
+def test_a_name_ending_in_a_separator_is_no_file_for_every_writer(tmp_path):
+    for call in writers(str(tmp_path / "sub") + os.sep).values():
+        with pytest.raises(_files.OutputError, match="names no file"):
+            call()
+    assert os.listdir(tmp_path) == []  # not a file "sub"
+
+
+def test_a_symlink_loop_is_one_line_everywhere(tmp_path, capsys, no_study):
+    loop = tmp_path / "loop"
+    loop.symlink_to(loop)
+    for call in [lambda: _files.check_file(loop), lambda: _files.write_text(loop, "x"),
+                 lambda: _files.Staging(loop), lambda: _files.check_folder(loop)]:
+        with pytest.raises(_files.OutputError, match="symbolic link that cannot be followed"):
+            call()
+    code, _, err = run(capsys, "report", "--out", loop, "-q")
+    assert code == 1 and "cannot be followed" in one_line(err, "report")
+    assert os.listdir(tmp_path) == ["loop"] and loop.is_symlink()
+
+
+def test_a_failed_staging_leaves_no_folder_it_made(tmp_path, unwritable):
+    out = tmp_path / "a" / "b" / "report"
+    staging = _files.Staging(out)
+    staging.discard()
+    assert os.listdir(tmp_path) == ["ro"]
+    with pytest.raises(_files.OutputError, match="not writable"):
+        _files.Staging(unwritable / "report")
+    assert os.listdir(unwritable) == []
