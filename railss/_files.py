@@ -3,10 +3,16 @@
 - A single file (CSV, figure, TOML) is written to a hidden temporary file beside the target,
   ``.NAME.tmp-PID-XXXX``, and renamed over it only when complete (``os.replace``), so a full
   disk or an interruption leaves the old file as it was. The path the user names is the one
-  replaced (naming it is asking); a symlink there is followed, so the link stays a link.
+  replaced (naming it is asking); a symlink there is followed, so the link stays a link. Only
+  a regular file is ever replaced: a directory, a device (``/dev/full``), a FIFO or a socket
+  there is refused, not written through (a write through is neither atomic nor undoable). A
+  folder in which nothing can be written is refused before any computation (:func:`check_file`,
+  :func:`check_folder`); a write that still fails names the user's path, not the temporary.
 - A directory (the report) is built in a hidden staging directory beside it and installed when
-  complete. The marker file of the directory lists every file railss wrote there; a later
-  install replaces and removes only those, so a file the user added is never deleted.
+  complete, whole or not at all: every target is checked before anything moves, and the files
+  replaced are kept aside until the last one is in (put back should a move fail). The marker
+  file of the directory lists every file railss wrote there; a later install replaces and
+  removes only those, so a file the user added is never deleted.
 - Staging files and directories carry the writer's process id and hold a lock while in use;
   ones left by a killed process (SIGKILL, power cut) are removed by the next write of the same
   target, ones a live process owns are left alone.
