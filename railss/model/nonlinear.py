@@ -152,31 +152,28 @@ class _TableGeometry:
         curve = interpolate.PchipInterpolator(y[first:last + 1], rows[:, first:last + 1], axis=1)
         self.low, self.high = float(y[first]), float(y[last])
         self.breaks = curve.x
-        self.coefficients = np.moveaxis(curve.c, -1, 0)  # (4 rows, 4 powers, pieces)
-        self.centre = curve(0.0)
+        # (4 rows, 4 powers, pieces), each row less its centred value (the constant term)
+        self.coefficients = np.moveaxis(curve.c, -1, 0).copy()
+        self.coefficients[:, 3] -= curve(0.0)[:, None]
         self.end_slopes = curve.derivative()([self.low, self.high])  # (4, 2)
-
-    def _pieces(self, y, slopes):
-        piece = np.minimum(np.searchsorted(self.breaks, y, side="right") - 1,
-                           self.breaks.size - 2)
-        dx = y - self.breaks[piece]
-        c = self.coefficients[:, :, piece]  # (4, 4, *y.shape)
-        values = ((c[:, 0] * dx + c[:, 1]) * dx + c[:, 2]) * dx + c[:, 3]
-        return values, ((3.0 * c[:, 0] * dx + 2.0 * c[:, 1]) * dx + c[:, 2]) if slopes else None
 
     def __call__(self, y, slopes=False):
         y = np.asarray(y, dtype=float)
-        shape = (4,) + (1,) * y.ndim
-        low, high = (self.end_slopes[:, k].reshape(shape) for k in (0, 1))
         inner = np.minimum(np.maximum(y, self.low), self.high)
-        values, d_values = self._pieces(inner, slopes)
-        # beyond the tread: continued with the end slopes
-        values = (values - self.centre.reshape(shape)
-                  + low * np.minimum(y - self.low, 0.0) + high * np.maximum(y - self.high, 0.0))
-        if not slopes:
-            return values, None
-        d_values = np.where(y < self.low, low, d_values)
-        return values, np.where(y > self.high, high, d_values)
+        piece = np.minimum(np.searchsorted(self.breaks, inner, side="right") - 1,
+                           self.breaks.size - 2)
+        dx = inner - self.breaks[piece]
+        c = self.coefficients[:, :, piece]  # (4, 4, *y.shape): Horner's rule on each row
+        values = ((c[:, 0] * dx + c[:, 1]) * dx + c[:, 2]) * dx + c[:, 3]
+        d_values = ((3.0 * c[:, 0] * dx + 2.0 * c[:, 1]) * dx + c[:, 2]) if slopes else None
+        if not np.array_equal(inner, y):  # beyond the tread: continued with the end slopes
+            shape = (4,) + (1,) * y.ndim
+            low, high = (self.end_slopes[:, k].reshape(shape) for k in (0, 1))
+            values = values + low * np.minimum(y - self.low, 0.0) \
+                + high * np.maximum(y - self.high, 0.0)
+            if slopes:
+                d_values = np.where(y > self.high, high, np.where(y < self.low, low, d_values))
+        return values, d_values
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
