@@ -17,10 +17,20 @@ from scipy import interpolate
 from .. import _files, _validate
 
 __all__ = ["Profile", "wheel_profile", "rail_profile", "read_profile_csv", "profile_names",
-           "parse_inclination", "MIN_PROFILE_POINTS"]
+           "is_builtin", "profile_beside", "parse_inclination", "MIN_PROFILE_POINTS", "PROFILE_EXTENT",
+           "MIN_PROFILE_SPAN", "FLANGE_RUN"]
 
 #: Fewest points a profile read from a file may have.
 MIN_PROFILE_POINTS = 5
+#: A profile's points lie within this of its origin (a wheel's taping line, a rail's centre
+#: line) [m]: the largest wheels are 1.25 m across, a rail 0.2 m high.
+PROFILE_EXTENT = 1.0
+#: A profile spans at least this laterally [m]: a wheel spans about 130 mm, a rail head 70 mm,
+#: and the wheelset's excursions need more than 10 mm of both.
+MIN_PROFILE_SPAN = 0.010
+#: A wheel's flange is steeper than 45 degrees over at least this length [m] (a measured
+#: profile's noise makes single steep points, no flange).
+FLANGE_RUN = 1e-3
 #: Sampling step of the built-in analytic profiles [m].
 _STEP = 5e-5
 
@@ -56,8 +66,10 @@ class Profile:
         if kind not in ("wheel", "rail"):
             raise ValueError(f"profile kind must be 'wheel' or 'rail', got {kind!r}")
         self.name, self.kind, self.source = str(name), kind, source
-        self.y, self.z = np.asarray(y, dtype=float), np.asarray(z, dtype=float)
-        _check_points(self.y, self.z, [f"point {k}" for k in range(self.y.size)], self.name)
+        self.y = _validate.array(y, f"{self.name}: lateral positions y", "m", finite=False)
+        self.z = _validate.array(z, f"{self.name}: heights z", "m", finite=False)
+        _check_points(self.y, self.z, [f"point {k}" for k in range(self.y.size)], self.name,
+                      kind)
         if kind == "wheel":
             self.inner_face = (float(self.y[0]) if inner_face is None
                                else _validate.number(inner_face, "inner_face", "m"))
@@ -65,12 +77,7 @@ class Profile:
             self.inner_face = None
         self._spline = interpolate.CubicSpline(self.y, self.z)
         self._d1, self._d2 = self._spline.derivative(1), self._spline.derivative(2)
-        if kind == "wheel":
-            # the flange: inwards of the outermost point steeper than 45 degrees
-            steep = np.flatnonzero(np.abs(np.gradient(self.z, self.y)) > 1.0)
-            self.flange_root = float(self.y[steep[-1]]) if steep.size else -math.inf
-        else:
-            self.flange_root = None
+        self.flange_root = _flange_root(self.y, self.z) if kind == "wheel" else None
 
     def __repr__(self):
         return (f"Profile({self.name!r}, {self.kind}, {self.y.size} points, "
@@ -103,10 +110,44 @@ class Profile:
         return self._d2(y)
 
 
-def _check_points(y, z, rows, name):
-    """The track CSV reader's discipline (railss.track), in millimetres."""
+def _flange_root(y, z):
+    """The flange root [m]: the outermost point steeper than 45 degrees whose steepness is
+    sustained, the profile rising (or falling) by at least :data:`FLANGE_RUN` over the
+    :data:`FLANGE_RUN` inwards of it; -inf for a wheel without a flange."""
+    steep = np.flatnonzero(np.abs(np.gradient(z, y)) > 1.0)
+    start = y[steep] - FLANGE_RUN
+    inside = start >= y[0]
+    rise = np.abs(np.interp(start, y, z) - z[steep])
+    flange = steep[inside & (rise >= FLANGE_RUN)]
+    return float(y[flange[-1]]) if flange.size else -math.inf
+
+
+def _check_points(y, z, rows, name, kind, file=False):
+    """The track CSV reader's discipline (railss.track), in millimetres, and magnitudes a
+    profile can have: within :data:`PROFILE_EXTENT`, at least :data:`MIN_PROFILE_SPAN` wide.
+    ``file``: the points came from a file in millimetres (else from the API, in metres), for
+    the unit of the messages."""
     _validate.check_samples(y, z, rows, name, MIN_PROFILE_POINTS,
                             labels=("lateral position", "height"), unit=("mm", 1e3))
+    unit, scale = ("mm", 1e3) if file else ("m", 1.0)
+    given = "a profile file is in millimetres" if file else "a Profile takes metres"
+    for label, values in (("lateral position", y), ("height", z)):
+        k = int(np.argmax(np.abs(values)))
+        if abs(values[k]) > PROFILE_EXTENT:
+            # millimetres given as metres: the values are 1000 times a profile's
+            hint = (f"; the values look like millimetres: {given}"
+                    if not file and np.abs(values).max() / 1e3 <= PROFILE_EXTENT else "")
+            raise ValueError(f"{name}: {label} {values[k] * scale:g} {unit} at {rows[k]} is "
+                             f"implausible for a {kind} profile (its points lie within "
+                             f"{PROFILE_EXTENT * scale:g} {unit} of its origin){hint}")
+    span = y[-1] - y[0]
+    if span < MIN_PROFILE_SPAN:
+        hint = ("; the file looks like metres: a profile file is in millimetres"
+                if file and span * 1e3 >= MIN_PROFILE_SPAN else "")
+        raise ValueError(f"{name}: the lateral positions span only {span * scale:g} {unit} "
+                         f"({y[0] * scale:g} to {y[-1] * scale:g} {unit}): a {kind} profile "
+                         f"spans {'about 130 mm' if kind == 'wheel' else 'a rail head, about 70 mm'}"
+                         f", at least {MIN_PROFILE_SPAN * scale:g} {unit}{hint}")
 
 
 def read_profile_csv(path, kind, inner_face=None):
@@ -128,12 +169,15 @@ def read_profile_csv(path, kind, inner_face=None):
     ------
     ValueError
         A binary file, a malformed line, or unsorted, duplicated, non-finite or too few points
-        (naming the line).
+        (naming the line); a value beyond :data:`PROFILE_EXTENT` or a lateral span below
+        :data:`MIN_PROFILE_SPAN` (a file in metres, say).
     """
     path = str(path)
     y, z, rows = _files.read_pairs(path, "lateral position [mm], height [mm]")
+    if kind not in ("wheel", "rail"):
+        raise ValueError(f"profile kind must be 'wheel' or 'rail', got {kind!r}")
     y, z = np.array(y) * 1e-3, np.array(z) * 1e-3
-    _check_points(y, z, rows, path)
+    _check_points(y, z, rows, path, kind, file=True)
     face = (-0.070 if inner_face is None
             else _validate.number(inner_face, "inner_face", "mm") * 1e-3)
     return Profile(path, kind, y, z, inner_face=face if kind == "wheel" else None,
@@ -237,7 +281,11 @@ def parse_inclination(value):
                 raise ValueError(f"inclination {value!r} is not '1:N' or a number") from None
             if not (one > 0 and n > 0):  # also refuses nan
                 raise ValueError(f"inclination {value!r} must be '1:N' with N > 0")
-            return one / n
+            tangent = one / n  # 1:inf is 0, an upright rail
+            if not tangent < 0.5:
+                raise ValueError(f"inclination {value!r} is steeper than 1:2 (a tangent of "
+                                 f"{tangent:g}); rails lean 1:20 or 1:40, cones 1:10 to 1:40")
+            return tangent
         try:
             value = float(text)
         except ValueError:
@@ -299,6 +347,90 @@ def rail_profile(name_or_path):
     return _profile(name_or_path, "rail")
 
 
+#: Names of the built-in rails, with their UIC aliases.
+_RAIL_NAMES = {"60E1": "60E1", "UIC60": "60E1", "54E1": "54E1", "UIC54": "54E1",
+               "KNIFE-EDGE": "knife-edge"}
+
+
+def _is_file(text):
+    try:
+        return Path(text).is_file()
+    except (OSError, ValueError):  # a name too long for a path, a NUL byte: no such file
+        return False
+
+
+def _is_cone(text):
+    """``"cone 1:40"`` names a cone (and ``"cone 1:0"`` a bad one); ``"cone_measured.csv"``
+    or any file not named as a cone does not."""
+    if not text.lower().startswith("cone"):
+        return False
+    try:
+        parse_inclination(text[4:])
+    except ValueError:
+        return not (text.lower().endswith(".csv") or _is_file(text))
+    return True
+
+
+def is_builtin(name, kind):
+    """Whether ``name`` names a built-in ``kind`` profile (``"S1002"``, ``"cone 1:40"``,
+    ``"60E1"``, ...) rather than a file: a built-in name wins over a file of that name."""
+    if not isinstance(name, str):
+        return False
+    text = name.strip()
+    if kind == "wheel":
+        return text.upper() == "S1002" or _is_cone(text)
+    return text.upper() in _RAIL_NAMES
+
+
+def profile_beside(name, kind, folder):
+    """What a profile ``name`` given in a file in ``folder`` means: a relative path to a file
+    in ``folder`` (there, or named ``.csv``) becomes that path, absolute; a built-in name, an
+    absolute path or anything else is returned as it is.
+
+    Parameters
+    ----------
+    name : object
+        A ``wheel`` or ``rail`` as a file gives it (e.g. a vehicle file's ``[contact]``).
+    kind : {"wheel", "rail"}
+    folder : path-like
+        The file's folder.
+    """
+    if not isinstance(name, str) or is_builtin(name, kind):
+        return name
+    text = name.strip()
+    try:
+        path = Path(folder).absolute() / text
+    except ValueError:  # a NUL byte: no path
+        return name
+    if Path(text).is_absolute() or not (_is_file(path) or text.lower().endswith(".csv")):
+        return name
+    return str(path)
+
+
+def _builtin(text, kind):
+    """The built-in profile ``text`` names (see :func:`is_builtin`)."""
+    if kind == "wheel" and text.upper() == "S1002":
+        s = np.arange(-70.0, 60.0 + 1e-9, _STEP * 1e3)
+        return Profile("S1002", "wheel", s * 1e-3, _s1002(s) * 1e-3, inner_face=-0.070,
+                       source=_WHEELS["S1002"])
+    if kind == "wheel":
+        taper = parse_inclination(text[4:])
+        y, z = _cone(taper)
+        return Profile(f"cone {text[4:].strip()}", "wheel", y, z, inner_face=-0.070,
+                       source=f"a plain cone of conicity {taper:g} with a 70-degree flange")
+    name = _RAIL_NAMES[text.upper()]
+    if name != "knife-edge":
+        widths = (20.456 / 2, 52.053 / 2) if name == "60E1" else (20.024 / 2, 49.727 / 2)
+        y, z = _rail_from_half(*_arc_rail(widths, (300.0, 80.0, 13.0)))
+        return Profile(name, "rail", y, z, source=_RAILS[name])
+    # a 5 mm crown radius: sharp enough to pin the contact, smooth enough to sample
+    radius, u = 5.0, np.arange(-6.0, 6.0 + 1e-9, 0.005)
+    crown = radius * 20 / math.sqrt(1 + 20 ** 2)  # where the crown meets the 20:1 flanks
+    z = np.where(np.abs(u) <= crown, -(radius - np.sqrt(np.maximum(radius ** 2 - u ** 2, 0))),
+                 -(radius - math.sqrt(radius ** 2 - crown ** 2)) - (np.abs(u) - crown) * 20)
+    return Profile("knife-edge", "rail", u * 1e-3, z * 1e-3, source=_RAILS["knife-edge"])
+
+
 def _profile(name_or_path, kind):
     if isinstance(name_or_path, Profile):
         if name_or_path.kind != kind:
@@ -309,34 +441,12 @@ def _profile(name_or_path, kind):
         raise ValueError(f"a {kind} profile is a name, a CSV file path or a Profile, got "
                          f"{_validate.show(name_or_path)}")
     text = str(name_or_path).strip()
-    key = text.upper() if kind == "wheel" else text
-    if kind == "wheel" and key == "S1002":
-        s = np.arange(-70.0, 60.0 + 1e-9, _STEP * 1e3)
-        return Profile("S1002", "wheel", s * 1e-3, _s1002(s) * 1e-3, inner_face=-0.070,
-                       source=_WHEELS["S1002"])
-    if kind == "wheel" and text.lower().startswith("cone"):
-        taper = parse_inclination(text[4:])
-        y, z = _cone(taper)
-        return Profile(f"cone {text[4:].strip()}", "wheel", y, z, inner_face=-0.070,
-                       source=f"a plain cone of conicity {taper:g} with a 70-degree flange")
-    if kind == "rail" and key.upper() in ("60E1", "UIC60", "54E1", "UIC54"):
-        name = "60E1" if "60" in key else "54E1"
-        widths = (20.456 / 2, 52.053 / 2) if name == "60E1" else (20.024 / 2, 49.727 / 2)
-        y, z = _rail_from_half(*_arc_rail(widths, (300.0, 80.0, 13.0)))
-        return Profile(name, "rail", y, z, source=_RAILS[name])
-    if kind == "rail" and key.lower() == "knife-edge":
-        # a 5 mm crown radius: sharp enough to pin the contact, smooth enough to sample
-        radius, u = 5.0, np.arange(-6.0, 6.0 + 1e-9, 0.005)
-        crown = radius * 20 / math.sqrt(1 + 20 ** 2)  # where the crown meets the 20:1 flanks
-        z = np.where(np.abs(u) <= crown, -(radius - np.sqrt(np.maximum(radius ** 2 - u ** 2, 0))),
-                     -(radius - math.sqrt(radius ** 2 - crown ** 2)) - (np.abs(u) - crown) * 20)
-        return Profile("knife-edge", "rail", u * 1e-3, z * 1e-3, source=_RAILS["knife-edge"])
-    try:
-        is_file = Path(text).is_file()
-    except OSError:  # a name too long for a path, say: no such file
-        is_file = False
-    if is_file:
+    if is_builtin(text, kind):
+        return _builtin(text, kind)
+    if _is_file(text):
         return read_profile_csv(text, kind)
+    if text.lower().endswith(".csv"):
+        raise ValueError(f"{kind} profile file {text!r} does not exist")
     names = profile_names(kind)
     close = difflib.get_close_matches(text, names, n=2, cutoff=0.5)
     hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
