@@ -15,7 +15,14 @@ from .. import _validate
 from .pair import setting
 from .profiles import rail_profile, wheel_profile
 
-__all__ = ["hertz_ellipse", "kalker_coefficients", "creep_coefficients"]
+__all__ = ["hertz_ellipse", "kalker_coefficients", "creep_coefficients",
+           "MAX_CURVATURE_RATIO", "E_RANGE"]
+
+#: Largest ratio of the curvature sums :func:`hertz_ellipse` computes: an ellipse with
+#: b/a = 3e-6 (the eccentricity's root nears the end of its bracket, m = 1 - 1e-15, at 6e13).
+MAX_CURVATURE_RATIO = 1e10
+#: Young's moduli [Pa] accepted: from rubber-like to diamond (1.2e12), the stiffest solid.
+E_RANGE = (1e6, 1.2e12)
 
 
 def elastic_constants(E, nu):
@@ -24,8 +31,14 @@ def elastic_constants(E, nu):
     nu = _validate.number(nu, "Poisson's ratio nu", "-", finite=False)
     if not (math.isfinite(E) and E > 0):
         raise ValueError(f"Young's modulus E must be > 0 [Pa], got {E!r}")
-    if E < 1e6:
-        raise ValueError(f"E = {E:g} Pa is not plausible for steel; give pascals (210e9)")
+    low, high = E_RANGE
+    if E < low:
+        hint = f"; {E:g} looks like GPa: give {E * 1e9:g} Pa" if low <= E * 1e9 <= high else ""
+        raise ValueError(f"Young's modulus E = {E:g} Pa is implausibly small (expected "
+                         f"{low:g} to {high:g} Pa; steel 210e9){hint}")
+    if E > high:
+        raise ValueError(f"Young's modulus E = {E:g} Pa is implausibly large (expected "
+                         f"{low:g} to {high:g} Pa, diamond the stiffest; steel 210e9)")
     if not (math.isfinite(nu) and 0 <= nu <= 0.5):
         raise ValueError(f"Poisson's ratio nu must be in [0, 0.5], got {nu!r}")
     return E, nu
@@ -74,6 +87,11 @@ def hertz_ellipse(Q, A, B, E=None, nu=None):
         raise ValueError(f"normal load Q must be finite and > 0 [N], got {Q!r}")
     small, large = min(A, B), max(A, B)
     ratio = large / small
+    if not ratio <= MAX_CURVATURE_RATIO:
+        raise ValueError(f"curvature sums A = {A:g} and B = {B:g} [1/m] differ by a factor of "
+                         f"{ratio:.3g}, beyond the {MAX_CURVATURE_RATIO:g} up to which the "
+                         f"Hertz ellipse is computed (its semi-axes' ratio b/a would be below "
+                         f"3e-6, far outside Kalker's 0.1 to 10); check A and B")
     e_star = E / (2 * (1 - nu ** 2))
     if ratio - 1 < 1e-7:  # a circle to 1e-7 (the root is below the bracket)
         m, k_minus_e_over_m = 0.0, math.pi / 4  # circle: (K - E)/m -> pi/4
@@ -204,8 +222,11 @@ def creep_coefficients(Q, A, B, E=None, nu=None):
 
 def curvature_sums(geometry, row, side):
     """Hertz curvature sums A, B [1/m] at one contact (docs/contact.md section 4)."""
-    wheel = wheel_profile(geometry.wheel if side == "left" else geometry.wheel_right)
-    rail = rail_profile(geometry.rail if side == "left" else geometry.rail_right)
+    if geometry.profiles is not None:  # the profiles themselves: a Profile has no file
+        wheel, rail = geometry.profiles[:2] if side == "left" else geometry.profiles[2:]
+    else:
+        wheel = wheel_profile(geometry.wheel if side == "left" else geometry.wheel_right)
+        rail = rail_profile(geometry.rail if side == "left" else geometry.rail_right)
     s, u = row[f"wheel_{side}"], row[f"rail_{side}"]
     radius, angle = row[f"r_{side}"], row[f"angle_{side}"]
     # profile curvatures, positive where the surface is convex towards the other body

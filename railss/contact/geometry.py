@@ -5,6 +5,8 @@ wheels touch their rails at the minimum vertical gap (EN 15302's rigid contact),
 two-point contact; the result is a :class:`ContactGeometry`, the table and its set-up.
 """
 
+import contextlib
+import contextvars
 import dataclasses
 import math
 import typing
@@ -18,7 +20,8 @@ from .._results import ResultTable
 from .profiles import parse_inclination, rail_profile, wheel_profile
 
 __all__ = ["ContactGeometry", "contact_geometry", "GAUGE_DEPTH", "FLANGE_ANGLE", "UNITS",
-           "CONTEXT"]
+           "CONTEXT", "LENGTHS", "lengths_in", "length_unit", "length_text", "check_length",
+           "plausible"]
 
 #: Coarse and fine sampling of the wheel in the contact search [m], and the fine window.
 COARSE, FINE, WINDOW = 5e-4, 2e-5, 6e-4
@@ -77,6 +80,9 @@ class ContactGeometry(ResultTable):
     y_flange : (float, float)
         The displacements [m] nearest to the centre where flange contact begins, to the right
         (negative) and to the left (positive); -inf / inf where the table never reaches it.
+    profiles : tuple of Profile or None
+        The left wheel and rail, the right wheel and rail the table was computed for (the
+        curvature sums of :func:`railss.contact_parameters` read them; not in the frame).
     """
 
     wheel: str
@@ -91,6 +97,7 @@ class ContactGeometry(ResultTable):
     e0: float
     angle0: float
     y_flange: tuple
+    profiles: tuple | None = dataclasses.field(default=None, repr=False)
 
     units: typing.ClassVar[dict] = UNITS
 
@@ -110,18 +117,93 @@ class ContactGeometry(ResultTable):
         return contact_geometry_plot(self, **kwargs)
 
 
-def _check_length(value, name, low, high, unit_hint):
-    value = _validate.number(value, name, "m", finite=False)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if not low <= value <= high:
-        raise ValueError(f"{name} = {value:g} m is not plausible (expected {low:g} to "
-                         f"{high:g} m){unit_hint(value)}")
-    return value
+#: Plausible values of the pair's lengths [m]: (low, high) of each (a low of 0: above 0);
+#: ``amplitude`` is the wheelset's lateral amplitude of the equivalent conicity, ``y`` a
+#: lateral displacement.
+LENGTHS = {"gauge": (0.5, 2.5), "flange_back": (0.4, 2.5), "r0": (0.1, 1.5),
+           "r0_right": (0.1, 1.5), "amplitude": (0.0, 0.1), "y": (-0.1, 0.1)}
+
+#: The unit the messages show lengths in: metres in the Python API; millimetres while the
+#: command line, which takes millimetres, computes (:func:`lengths_in`).
+_UNIT = contextvars.ContextVar("railss.contact length unit", default="m")
+_SCALE = {"m": 1.0, "mm": 1e3}
 
 
-def _mm_hint(value):
-    return f"; {value:g} looks like millimetres: give {value / 1000:g} m" if value > 10 else ""
+@contextlib.contextmanager
+def lengths_in(unit):
+    """Within it, the contact's messages show lengths in ``unit`` (``"m"`` or ``"mm"``):
+    ``railss conicity`` takes millimetres, and its messages say millimetres."""
+    token = _UNIT.set(unit)
+    try:
+        yield
+    finally:
+        _UNIT.reset(token)
+
+
+def length_unit():
+    """The unit of lengths in messages: ``"m"``, or ``"mm"`` within :func:`lengths_in`."""
+    return _UNIT.get()
+
+
+def length_text(value, digits=6):
+    """A length [m] as the messages show it: ``"1.435 m"``, or ``"1435 mm"`` within
+    :func:`lengths_in` ``("mm")``; ``digits`` significant digits at most."""
+    unit = _UNIT.get()
+    return f"{value * _SCALE[unit]:.{digits}g} {unit}"
+
+
+def plausible(value, name):
+    """``""`` where the length ``value`` [m] is plausible for ``name`` (:data:`LENGTHS`), else
+    what is wrong with it: in the units of the interface (:func:`lengths_in`), with a unit
+    mix-up suggested only where the value, read in the other unit, would be plausible."""
+    low, high = LENGTHS[name]
+    if low < value <= high if low == 0 else low <= value <= high:
+        return ""
+    unit = _UNIT.get()
+    shown = length_text(value)
+    range_text = (f"up to {length_text(high)}" if low == 0 else
+                  f"{length_text(low)} to {length_text(high)}")
+    if low >= 0 and value <= 0:
+        what = "must be positive"
+    elif low < 0:
+        what = "is out of range"
+    elif value > high:
+        what = "is implausibly large"
+    else:
+        what = "is implausibly small"
+    # metres given where millimetres are asked are 1000 times too small; mm as m, too large
+    other = value * 1e3 if unit == "mm" else value / 1e3
+    mix_up = (low < other <= high) if low == 0 else (low <= other <= high)
+    hint = ""
+    if mix_up and unit == "mm":
+        hint = f"; {value * 1e3:g} looks like metres: give {other * 1e3:g} mm"
+    elif mix_up:
+        hint = f"; {value:g} looks like millimetres: give {other:g} m"
+    return f"{name} {shown} {what} (expected {range_text}){hint}"
+
+
+def check_length(value, name, label=None):
+    """The pair's length ``value`` [m] as a float, finite and plausible for ``name``
+    (:data:`LENGTHS`); else ValueError naming ``label`` (default ``name``, e.g. ``"--gauge"``)
+    and saying what is wrong, in the units of the interface (:func:`lengths_in`)."""
+    label = label or name
+    unit = _UNIT.get()
+    metres = _validate.number(value, label, unit, finite=False)
+    if not math.isfinite(metres):
+        raise ValueError(f"{label} must be a finite length [{unit}], got "
+                         f"{metres * _SCALE[unit]!r}")
+    problem = plausible(metres, name)
+    if problem:
+        raise ValueError(label + problem[len(name):])
+    return metres
+
+
+def _bytes_per_position(wheel):
+    """Memory [bytes] of one lateral position in the contact search, measured: about 11
+    float rows over the coarse wheel points (the gaps of both wheels, kept and trial) and 6
+    over the fine window (tracemalloc: 23.5 kB for S1002's 261 coarse points, 25.9 estimated)."""
+    coarse = math.floor((wheel.y[-1] - wheel.y[0]) / COARSE) + 1
+    return 8 * (11 * coarse + 6 * (2 * round(WINDOW / FINE) + 1))
 
 
 class Side:
@@ -268,7 +350,15 @@ def _solve_roll(left, right, y, tol=1e-9, evaluations=40):
         p1 = np.where(keep, p1, candidate)
     bad = ~(np.isfinite(f1) & (np.abs(f1) < max(tol, 1e-7)))
     if np.any(bad):
-        raise ValueError(f"no rigid contact found at y = {y[bad][0] * 1e3:g} mm: the wheels do "
+        k = np.flatnonzero(bad)[0]
+        if np.isfinite(f1[k]) and hi[k] - lo[k] < 1e-9:
+            # both signs seen on a vanishing bracket: the gap difference jumps, no root
+            raise ValueError(
+                f"no rigid contact found at y = {y[k] * 1e3:g} mm: the difference of the two "
+                f"wheels' gaps jumps by about {abs(f1[k]) * 1e6:.2g} micrometres as the "
+                f"wheelset rolls, as on a profile rough on a scale below the "
+                f"{COARSE * 1e3:g} mm search grid (a measured profile's noise? smooth it)")
+        raise ValueError(f"no rigid contact found at y = {y[k] * 1e3:g} mm: the wheels do "
                          f"not touch both rails (check gauge, flange_back and the profiles)")
     if last["phi"] is not p1:  # the search ended on a step not yet evaluated
         f(p1)
@@ -334,10 +424,15 @@ def contact_geometry(wheel, rail, gauge=None, inclination=None, flange_back=None
     rail_r = rail if rail_right is None else rail_profile(rail_right)
     gauge, flange_back, r0, inclination = (setting(name, value) for name, value in (
         ("gauge", gauge), ("flange_back", flange_back), ("r0", r0), ("inclination", inclination)))
-    gauge = _check_length(gauge, "gauge", 0.5, 2.5, _mm_hint)
-    flange_back = _check_length(flange_back, "flange_back", 0.4, 2.5, _mm_hint)
-    r0 = _check_length(r0, "r0", 0.1, 1.5, _mm_hint)
-    r0_r = r0 if r0_right is None else _check_length(r0_right, "r0_right", 0.1, 1.5, _mm_hint)
+    gauge = check_length(gauge, "gauge")
+    flange_back = check_length(flange_back, "flange_back")
+    r0 = check_length(r0, "r0")
+    r0_r = r0 if r0_right is None else check_length(r0_right, "r0_right")
+    if not gauge > flange_back:
+        raise ValueError(f"gauge {length_text(gauge)} must exceed flange_back "
+                         f"{length_text(flange_back)}: the flanges and their play lie between "
+                         f"the wheels' inner faces and the rails (standard gauge: "
+                         f"{length_text(1.435)} with {length_text(1.360)})")
     incl = parse_inclination(inclination)
     two_point_tol = _validate.number(two_point_tol, "two_point_tol", "m", minimum=0.0)
     if y is None:
@@ -346,9 +441,13 @@ def contact_geometry(wheel, rail, gauge=None, inclination=None, flange_back=None
         y = _validate.array(y, "y (lateral displacements)", "m", finite=False).ravel()
     if y.size == 0 or not np.all(np.isfinite(y)):
         raise ValueError("y must be a non-empty array of finite lateral displacements [m]")
-    if np.any(np.abs(y) > 0.1):
-        raise ValueError(f"lateral displacements up to {np.abs(y).max():g} m: give metres "
-                         f"(10 mm is 0.01)")
+    problem = plausible(float(y[np.argmax(np.abs(y))]), "y")
+    if problem:
+        raise ValueError(f"lateral displacements: {problem}")
+    # the size first: every position holds a row of gaps per coarse wheel point at once
+    _validate.check_size("the contact geometry", y.size,
+                         max(_bytes_per_position(w) for w in (wheel, wheel_r)),
+                         hint="fewer lateral positions y", items="lateral positions")
     left = Side(wheel, rail, r0, flange_back, gauge, incl)
     right = Side(wheel_r, rail_r, r0_r, flange_back, gauge, incl)
     centre = _touch_check(left, right, wheel, rail, gauge, flange_back)
@@ -380,6 +479,7 @@ def contact_geometry(wheel, rail, gauge=None, inclination=None, flange_back=None
         table, wheel=wheel.name, rail=rail.name, wheel_right=wheel_r.name,
         rail_right=rail_r.name, gauge=gauge, inclination=incl, flange_back=flange_back, r0=r0,
         r0_right=r0_r, e0=float(centre["e0"]), angle0=float(centre["angle0"]),
+        profiles=(wheel, rail, wheel_r, rail_r),
         y_flange=(float(flange_y[flange_y < 0].max()) if (flange_y < 0).any() else -math.inf,
                   float(flange_y[flange_y > 0].min()) if (flange_y > 0).any() else math.inf))
 
@@ -391,24 +491,28 @@ def _touch_check(left, right, wheel, rail, gauge, flange_back):
         phi = _solve_roll(left, right, zero)[0]
     except ValueError:
         raise ValueError(f"wheel {wheel.name} never touches rail {rail.name} at gauge "
-                         f"{gauge:g} m with flange_back {flange_back:g} m: the wheel does not "
-                         f"reach the rail head (check gauge and flange_back, both in metres)"
-                         ) from None
+                         f"{length_text(gauge)} with flange_back {length_text(flange_back)}: "
+                         f"the wheel does not reach the rail head (check gauge and "
+                         f"flange_back)") from None
     out = {}
     for name, side, sign in (("left", left, 1.0), ("right", right, -1.0)):
         gap, s, *_ = side.lowest(zero, sign * phi)
         r, angle, yt, u = side.contact(s, zero, sign * phi, gap)
         if np.isfinite(gap[0]) and side.on_flange(s, angle)[0]:
+            root = side.wheel.flange_root
+            where = (f", inside the flange root at {root * 1e3:.1f} mm" if s[0] < root else
+                     ", steeper than 45 degrees")
             raise ValueError(
                 f"with the wheelset centred, the {name} contact is on the flange (contact "
                 f"angle {math.degrees(angle[0]):.0f} degrees, {s[0] * 1e3:.1f} mm from the "
-                f"taping line): flange_back {flange_back:g} m and gauge {gauge:g} m put the "
-                f"flange on the rail")
+                f"taping line{where}): flange_back {length_text(flange_back)} and gauge "
+                f"{length_text(gauge)} put the flange on the rail")
         if not np.isfinite(gap[0]) or side.at_edge(s, u)[0]:
             raise ValueError(
-                f"wheel {wheel.name} never touches rail {rail.name} at gauge {gauge:g} m with "
-                f"flange_back {flange_back:g} m: the {name} wheel only meets the rail at the "
-                f"edge of a profile (check gauge and flange_back, both in metres)")
+                f"wheel {wheel.name} never touches rail {rail.name} at gauge "
+                f"{length_text(gauge)} with flange_back {length_text(flange_back)}: the {name} "
+                f"wheel only meets the rail at the edge of a profile (check gauge and "
+                f"flange_back)")
         out[name] = (yt[0], angle[0])
     return {"e0": (out["left"][0] + out["right"][0]) / 2,
             "angle0": (out["left"][1] + out["right"][1]) / 2}
