@@ -16,9 +16,21 @@ from scipy import special
 
 from .. import _validate
 from .._results import ResultTable
-from .geometry import ContactGeometry
+from .geometry import LENGTHS, ContactGeometry, length_text, length_unit, plausible
 
-__all__ = ["EquivalentConicity", "equivalent_conicity", "PAIR_CONTEXT"]
+__all__ = ["EquivalentConicity", "equivalent_conicity", "PAIR_CONTEXT", "MAX_NODES",
+           "BYTES_PER_NODE", "CONICITY_ROUNDING"]
+
+#: Most Gauss-Legendre nodes of the wavelength integral: scipy finds them in O(n^2) time (7 s
+#: for 10000), the integral converges with far fewer, and more bring the rounding of the
+#: potential near the turning points in (see :data:`CONICITY_ROUNDING`).
+MAX_NODES = 4096
+#: Memory of one amplitude at one node [bytes]: the rows of nodes the integral holds at once
+#: (tracemalloc: 48.5 bytes, for 1000 amplitudes at 256 nodes and 100 at 2560).
+BYTES_PER_NODE = 50
+#: Largest rounding error [-] an equivalent conicity may carry; smaller amplitudes are refused.
+CONICITY_ROUNDING = 1e-7
+_EPS = np.finfo(float).eps
 
 #: The wheel/rail pair's set-up an :class:`EquivalentConicity` of a contact geometry keeps,
 #: and writes as constant columns in :meth:`EquivalentConicity.to_pandas`.
@@ -95,15 +107,29 @@ def _geometry_arrays(geometry):
         y, dr = geometry["y"].to_numpy(float), geometry["delta_r"].to_numpy(float)
         return y, dr, geometry.y_flange, geometry.e0, geometry.r0
     if isinstance(geometry, pd.DataFrame):
-        y, dr = geometry["y"].to_numpy(float), geometry["delta_r"].to_numpy(float)
+        missing = [name for name in ("y", "delta_r") if name not in geometry.columns]
+        if missing:
+            raise ValueError(f"geometry: a frame of contact_geometry(...).to_pandas() needs "
+                             f"the columns y and delta_r [m]; it lacks {', '.join(missing)}")
+        y, dr = (_validate.array(geometry[name].to_numpy(), f"geometry column {name}", "m",
+                                 finite=False) for name in ("y", "delta_r"))
         limits = (float(_column_value(geometry, "y_flange_low", -math.inf)),
                   float(_column_value(geometry, "y_flange_high", math.inf)))
-        return y, dr, limits, _column_value(geometry, "e0"), _column_value(geometry, "r0")
-    try:
-        y, dr = (_validate.array(a, "y, delta_r", "m", finite=False).ravel() for a in geometry)
-    except (TypeError, ValueError):
-        raise ValueError("geometry must be a contact_geometry table or a pair of arrays "
-                         "(y, delta_r) [m]") from None
+        context = _column_value(geometry, "e0"), _column_value(geometry, "r0")
+    else:
+        try:
+            y, dr = (_validate.array(a, "y, delta_r", "m", finite=False).ravel()
+                     for a in geometry)
+        except (TypeError, ValueError):
+            raise ValueError("geometry must be a contact_geometry table or a pair of arrays "
+                             "(y, delta_r) [m]") from None
+        limits, context = (-math.inf, math.inf), (None, None)
+    _check_table(y, dr)
+    return (y, dr, limits, *context)
+
+
+def _check_table(y, dr):
+    """A tabulated delta_r(y) [m]: 1-D, of equal length >= 3, finite, y increasing."""
     if y.shape != dr.shape or y.size < 3:
         raise ValueError(f"y and delta_r must be 1-D of equal length >= 3, got {y.shape} and "
                          f"{dr.shape}")
@@ -111,7 +137,6 @@ def _geometry_arrays(geometry):
         raise ValueError("y and delta_r must be finite [m]")
     if np.any(np.diff(y) <= 0):
         raise ValueError("y must be strictly increasing [m]")
-    return y, dr, (-math.inf, math.inf), None, None
 
 
 def _potential(y, dr):
@@ -151,6 +176,55 @@ def _flat_band(y, dr, amplitudes, low, high, tol=1e-12):
         flat |= fits
         middle = np.where(fits, (lo + hi) / 2, middle)  # the band nearest 0 comes last
     return flat, middle
+
+
+def _amplitudes(amplitudes):
+    """The amplitudes [m] as a 1-D float array, each finite and plausible (geometry.LENGTHS),
+    in the units of the interface in the messages (geometry.lengths_in)."""
+    values = _validate.array(amplitudes, "amplitudes", length_unit(), finite=False)
+    if values.ndim > 1:
+        raise ValueError(f"amplitudes must be a number or a 1-D array, got shape "
+                         f"{values.shape}")
+    values = np.atleast_1d(values)
+    if values.size == 0:
+        raise ValueError("no amplitudes given: need at least one wheelset amplitude")
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise ValueError(f"amplitudes must be finite lengths [{length_unit()}], got "
+                         f"{length_text(values[bad[0]])}")
+    low, high = LENGTHS["amplitude"]
+    bad = np.flatnonzero(~((values > low) & (values <= high)))
+    if bad.size:
+        raise ValueError(plausible(float(values[bad[0]]), "amplitude"))
+    return values
+
+
+def _check_resolution(amplitudes, scale, theta, weights):
+    """Refuse amplitudes too small for the table's potential ``S`` to resolve.
+
+    ``S`` carries the rounding of its sums, about ``eps max|S|`` (``scale`` = max|S| [m^2]);
+    the integral takes ``S_top - S`` at nodes near the turning points, where it is a small
+    fraction of ``a^2``. For a linear ``delta_r`` that puts an error of
+    ``eps max|S| sum(w / sin^2 theta) / (4 a^2)`` on the conicity (a little algebra on the
+    integral; it matches the errors measured on a cone, tests/contact_test.py): below the
+    amplitude at which it reaches :data:`CONICITY_ROUNDING` the conicity would be rounding
+    noise (or NaN), so it is refused.
+    """
+    spread = float(np.sum(weights / np.sin(theta) ** 2))
+    smallest = math.sqrt(_EPS * scale * spread / (4 * CONICITY_ROUNDING))
+    small = amplitudes[amplitudes < smallest]
+    if small.size:
+        value = float(small.min())
+        # metres given where the command line asks millimetres: 1000 times too small
+        hint = (f"; {value * 1e3:g} looks like metres: give {value * 1e6:g} mm"
+                if length_unit() == "mm" and not plausible(value * 1e3, "amplitude")
+                and value * 1e3 >= smallest else "")
+        advice = "" if length_unit() == "mm" else " (or fewer n_nodes, or a narrower y)"
+        raise ValueError(
+            f"amplitude {length_text(value)} is below what this table resolves, about "
+            f"{length_text(smallest, 2)}: the rounding of the integral of delta_r (about "
+            f"{_EPS * scale:.2g} m^2) would put more than {CONICITY_ROUNDING:g} on the "
+            f"conicity; give larger amplitudes{advice}{hint}")
 
 
 @functools.lru_cache(maxsize=8)
@@ -194,13 +268,22 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
         band's middle (docs/contact.md section 3).
     """
     y, dr, (flange_lo, flange_hi), e0, r0 = _geometry_arrays(geometry)
-    amplitudes = np.atleast_1d(_validate.array(amplitudes, "amplitudes", "m", finite=False))
-    if not np.all(np.isfinite(amplitudes)) or np.any(amplitudes <= 0):
-        raise ValueError("amplitudes must be finite and > 0 [m]")
-    if np.any(amplitudes > 0.1):
-        raise ValueError(f"amplitude {amplitudes.max():g} m: give metres (3 mm is 0.003)")
+    amplitudes = _amplitudes(amplitudes)
+    n_nodes = _validate.count(n_nodes, "n_nodes", minimum=2)
+    if n_nodes > MAX_NODES:
+        raise ValueError(f"n_nodes must be 2 to {MAX_NODES}, got {n_nodes}: the integral "
+                         f"converges with far fewer (256 by default), and more nodes only bring "
+                         f"the turning points' rounding in")
+    # the size first: each amplitude holds a row of n_nodes points, several times over
+    _validate.check_size("the equivalent conicity", amplitudes.size * n_nodes,
+                         BYTES_PER_NODE, hint="fewer amplitudes or n_nodes",
+                         items="amplitudes x nodes")
     low, high = max(y[0], flange_lo), min(y[-1], flange_hi)
     S = _potential(y, dr)
+    flat, band_centre = _flat_band(y, dr, amplitudes, low, high)
+    nodes, weights = _gauss_legendre(n_nodes)
+    theta = (nodes + 1) * math.pi / 2  # y = c - a cos(theta): turning points at 0 and pi
+    _check_resolution(amplitudes[~flat], float(np.abs(S(y)).max()), theta, weights)
     # oscillation centre: S(c + a) = S(c - a); S is convex where delta_r rises, so bisect on c
     lo_c, hi_c = np.full(amplitudes.size, low), np.full(amplitudes.size, high)
     lo_c, hi_c = lo_c + amplitudes, hi_c - amplitudes
@@ -219,8 +302,6 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
         up = fm > 0
         b_, a_ = np.where(up, mid, b_), np.where(up, a_, mid)
     c = np.where(found, (a_ + b_) / 2, np.nan)
-    nodes, weights = _gauss_legendre(_validate.count(n_nodes, "n_nodes", minimum=2))
-    theta = (nodes + 1) * math.pi / 2  # y = c - a cos(theta): turning points at 0 and pi
     ok = np.isfinite(c)
     cc = np.where(ok, c, 0.0)
     yy = cc[:, None] - amplitudes[:, None] * np.cos(theta)[None, :]
@@ -235,7 +316,6 @@ def equivalent_conicity(geometry, amplitudes, n_nodes=256):
     conicity = np.where(valid, (2 * math.pi / wavelength_unit) ** 2, np.nan)
     # a flat band (delta_r = 0) as wide as the oscillation: no restoring force, the wheelset
     # runs straight wherever it is in the band: infinite wavelength, conicity 0 (EN 15302)
-    flat, band_centre = _flat_band(y, dr, amplitudes, low, high)
     c = np.where(flat, band_centre, c)
     conicity = np.where(flat, 0.0, conicity)
     wavelength_unit = np.where(flat, math.inf, wavelength_unit)
