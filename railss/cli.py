@@ -230,20 +230,19 @@ def _mm_range(text):
     return _values(text, "the amplitudes", "mm")
 
 
-def _millimetres(value, name):
-    if not 10.0 <= value <= 5000.0:
-        raise ValueError(f"--{name} {value:g}: give millimetres (e.g. 1435), not metres")
-    return value / 1000.0
-
-
 def _cmd_conicity(args):
     from .contact import contact_geometry, equivalent_conicity
-    geometry = contact_geometry(
-        args.wheel, args.rail, gauge=_millimetres(args.gauge, "gauge"),
-        inclination=args.inclination, flange_back=_millimetres(args.flange_back, "flange-back"),
-        r0=_millimetres(args.r0, "r0"))
-    # NaN beyond the flange warns: main shows it as one line on stderr
-    table = equivalent_conicity(geometry, args.amplitudes / 1000.0)
+    from .contact.geometry import check_length, lengths_in
+    with lengths_in("mm"):  # the messages in the millimetres the options are given in
+        gauge, flange_back, r0 = (check_length(value / 1000.0, name, f"--{option}") for
+                                  value, name, option in (
+                                      (args.gauge, "gauge", "gauge"),
+                                      (args.flange_back, "flange_back", "flange-back"),
+                                      (args.r0, "r0", "r0")))
+        geometry = contact_geometry(args.wheel, args.rail, gauge=gauge,
+                                    inclination=args.inclination, flange_back=flange_back, r0=r0)
+        # NaN beyond the flange warns: main shows it as one line on stderr
+        table = equivalent_conicity(geometry, args.amplitudes / 1000.0)
     if args.plot:
         from .contact_plot import equivalent_conicity_plot
         _save(equivalent_conicity_plot(table), args.plot)

@@ -465,7 +465,7 @@ def test_millimetres_where_metres_are_asked_is_an_error(kwargs):
 
 def test_metres_where_the_cli_asks_millimetres_is_an_error(capsys):
     assert cli.main(["conicity", "--gauge", "1.435"]) == 1
-    assert "give millimetres" in capsys.readouterr().err
+    assert "1.435 looks like metres: give 1435 mm" in capsys.readouterr().err
 
 
 def test_cli_conicity_json(capsys, s1002):
@@ -588,3 +588,304 @@ def test_contact_numbers_refuse_bools(call, name):
     # numpy would compute with True as 1 (a wheel load of 1 N); the Vehicle refuses it too
     with pytest.raises(ValueError, match=f"^{re.escape(name)}.* must be .*numbers?"):
         call()
+
+
+# -- issue 17: sizes, units, messages ------------------------------------------------------------
+def _peak(call):
+    """(result, peak bytes traced while ``call()`` ran)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        result = call()
+        return result, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_a_contact_geometry_too_large_is_refused_before_allocating():
+    # issue 17 item 5: two million positions grew to 21.8 GB; refused, having allocated
+    # little more than the positions themselves (16 MB)
+    y = np.linspace(-0.01, 0.01, 2_000_000)
+    with pytest.raises(ValueError, match=r"the contact geometry would need about .* GB "
+                                         r"\(for 2e\+06 lateral positions\)"):
+        _peak(lambda: railss.contact_geometry("S1002", "60E1", y=y))
+    _, peak = _peak(lambda: pytest.raises(ValueError, railss.contact_geometry, "S1002",
+                                          "60E1", y=y))
+    assert peak < 80e6
+
+
+def test_the_contact_geometry_size_estimate_is_the_memory_it_takes(monkeypatch):
+    # the estimate is honest: a limit 30 % above the measured peak lets it run, 30 % below
+    # refuses it
+    y = np.linspace(-0.01, 0.01, 4000)
+    _, peak = _peak(lambda: railss.contact_geometry("S1002", "60E1", y=y))
+    monkeypatch.setenv("RAILSS_MAX_MEMORY", f"{peak * 1.3:.0f}")
+    railss.contact_geometry("S1002", "60E1", y=y)
+    monkeypatch.setenv("RAILSS_MAX_MEMORY", f"{peak * 0.7:.0f}")
+    with pytest.raises(ValueError, match="would need about"):
+        railss.contact_geometry("S1002", "60E1", y=y)
+
+
+def test_the_equivalent_conicity_refuses_sizes_before_allocating(monkeypatch, s1002):
+    # issue 17 items 9 and 12: n_nodes of 10**9 (scipy's nodes take O(n^2) time) and more
+    # amplitudes x nodes than the memory limit are refused at once, naming the limit
+    with pytest.raises(ValueError, match=r"n_nodes must be 2 to 4096, got 1000000000"):
+        railss.equivalent_conicity(s1002, [3e-3], n_nodes=10 ** 9)
+    with pytest.raises(ValueError, match=r"n_nodes must be 2 to 4096, got 5000"):
+        railss.equivalent_conicity(s1002, [3e-3], n_nodes=5000)
+    for bad in (2.7, 0, 1, True, "256"):
+        with pytest.raises(ValueError, match=r"n_nodes must be an integer >= 2"):
+            railss.equivalent_conicity(s1002, [3e-3], n_nodes=bad)
+    assert railss.equivalent_conicity(s1002, [3e-3], n_nodes=3.0)["conicity"][0] > 0
+    monkeypatch.setenv("RAILSS_MAX_MEMORY", "1e6")
+    with pytest.raises(ValueError, match=r"the equivalent conicity would need about 12.\d MB "
+                                         r"\(for 256000 amplitudes x nodes\)"):
+        railss.equivalent_conicity(s1002, np.linspace(1e-3, 5e-3, 1000))
+
+
+def test_cli_conicity_refuses_too_many_amplitudes(monkeypatch, capsys):
+    # issue 17 item 9: the range's own guard allows 10000 values, the conicity's memory not
+    monkeypatch.setenv("RAILSS_MAX_MEMORY", "5e7")  # the geometry's 26 MB pass
+    assert cli.main(["conicity", "--amplitudes", "1:8:10000"]) == 1
+    err = capsys.readouterr().err
+    assert "the equivalent conicity would need about" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: railss.hertz_ellipse("1e4", 1.0, 3.0), "normal load Q"),
+    (lambda: railss.hertz_ellipse(1e4, "1", 3.0), "curvature sum A"),
+    (lambda: railss.kalker_coefficients("1"), "a/b"),
+    (lambda: railss.contact_geometry("S1002", "60E1", gauge="1.435"), "gauge"),
+    (lambda: railss.contact_geometry("S1002", "60E1", y=["0.001"]), "y"),
+    (lambda: railss.equivalent_conicity(cone_on_knife(1 / 40), "0.003"), "amplitudes"),
+    (lambda: railss.contact_parameters(Q=8e4, r0="0.46"), "r0"),
+    (lambda: railss.contact.Profile("w", "wheel", np.linspace(-0.07, 0.06, 50),
+                                    ["0.001"] * 50), "w: heights z"),
+    (lambda: railss.contact.Profile("w", "wheel", np.linspace(-0.07, 0.06, 50),
+                                    [True] * 50), "w: heights z"),
+    (lambda: railss.equivalent_conicity(
+        cone_on_knife(1 / 40).to_pandas().astype({"delta_r": str}), [3e-3]),
+     "geometry column delta_r"),
+])
+def test_contact_numbers_refuse_numeric_strings(call, name):
+    # issue 17 item 11: a numeric string or a bool is no number (a Profile's points and a
+    # frame's columns included: numpy converted them)
+    with pytest.raises(ValueError, match=f"^{re.escape(name)}.* must be .*numbers?"):
+        call()
+
+
+@pytest.mark.parametrize("argv, says, never", [
+    (["--gauge", "0"], "--gauge 0 mm must be positive (expected 500 mm to 2500 mm)", "metres"),
+    (["--gauge", "-1435"], "--gauge -1435 mm must be positive", "metres"),
+    (["--gauge", "1e9"], "--gauge 1e+09 mm is implausibly large (expected 500 mm to 2500 mm)",
+     "metres"),
+    (["--gauge", "nan"], "--gauge must be a finite length [mm], got nan", "metres"),
+    (["--gauge", "inf"], "--gauge must be a finite length [mm], got inf", "metres"),
+    (["--r0", "0.46"], "--r0 0.46 mm is implausibly small (expected 100 mm to 1500 mm); 0.46 "
+                       "looks like metres: give 460 mm", "1435"),
+    (["--flange-back", "1.36"], "--flange-back 1.36 mm is implausibly small", "1435"),
+    (["--gauge", "1000"], "gauge 1000 mm must exceed flange_back 1360 mm", "metres"),
+    (["--amplitudes", "1e9"], "amplitude 1e+09 mm is implausibly large (expected up to 100 mm)",
+     "metres"),
+    (["--amplitudes", "3,0"], "amplitude 0 mm must be positive", "metres"),
+])
+def test_cli_conicity_says_what_is_wrong_in_millimetres(capsys, argv, says, never):
+    # issue 17 item 19: what is wrong with the value, in the millimetres of the command line;
+    # a unit mix-up only where the value looks like one
+    assert cli.main(["conicity", *argv]) == 1
+    err = capsys.readouterr().err
+    assert says in err and never not in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("kwargs, says", [
+    ({"gauge": 1435}, "gauge 1435 m is implausibly large (expected 0.5 m to 2.5 m); 1435 looks "
+                      "like millimetres: give 1.435 m"),
+    ({"gauge": 1e9}, "gauge 1e+09 m is implausibly large (expected 0.5 m to 2.5 m)$"),
+    ({"gauge": -1.435}, "gauge -1.435 m must be positive"),
+    ({"r0": 0.0}, "r0 0 m must be positive"),
+    ({"r0": math.nan}, r"r0 must be a finite length \[m\], got nan"),
+    ({"y": [0.0, 5.0]}, "lateral displacements: y 5 m is out of range .*give 0.005 m"),
+])
+def test_contact_geometry_says_what_is_wrong_in_metres(kwargs, says):
+    # issue 17 item 19, the Python API in metres
+    with pytest.raises(ValueError, match=says.replace("(", r"\(").replace(")", r"\)")
+                       .replace("+", r"\+")):
+        railss.contact_geometry("S1002", "60E1", **kwargs)
+
+
+def test_a_profile_file_in_metres_or_with_a_huge_value_says_so(tmp_path):
+    # issue 17 items 19 and 20: a wheel CSV in metres was "the flange on the rail", gauge and
+    # flange_back "both in metres"; one 1e300 height too
+    built = railss.wheel_profile("S1002")
+    rows = [f"{y:.6f},{z:.6f}" for y, z in zip(built.y[::20], built.z[::20])]  # metres
+    metres = _write(tmp_path / "metres.csv", rows)
+    with pytest.raises(ValueError, match=r"metres\.csv: the lateral positions span only 0\.13 "
+                                         r"mm .*the file looks like metres"):
+        railss.contact_geometry(metres, "60E1")
+    millimetres = [f"{y * 1e3:.4f},{z * 1e3:.4f}" for y, z in zip(built.y[::20], built.z[::20])]
+    millimetres[40] = millimetres[40].split(",")[0] + ",1e300"
+    huge = _write(tmp_path / "huge.csv", millimetres)
+    with pytest.raises(ValueError, match=r"huge\.csv: height 1e\+300 mm at line 41 is "
+                                         r"implausible for a wheel profile"):
+        railss.contact_geometry(huge, "60E1")
+    with pytest.raises(ValueError, match=r"the values look like millimetres: a Profile takes metres"):
+        railss.contact.Profile("mm", "wheel", built.y * 1e3, built.z * 1e3)
+
+
+def _noisy_cone(tmp_path, step, seed=0):
+    """A measured-looking wheel: the 1:40 cone every ``step`` points (0.05 mm each) with 0.05
+    mm of noise, as a CSV file."""
+    cone = railss.wheel_profile("cone 1:40")
+    y, z = cone.y[::step] * 1e3, cone.z[::step] * 1e3
+    z = z + np.random.default_rng(seed).normal(0.0, 0.05, z.size)
+    return _write(tmp_path / f"noisy_{step}.csv", [f"{a:.4f},{b:.4f}" for a, b in zip(y, z)])
+
+
+def test_the_flange_root_of_a_noisy_wheel_is_its_flange(tmp_path):
+    # issue 17 item 20: one steep noise point became the flange root, and the centred
+    # wheelset was "on the flange" at 0 degrees; the flange is steep over a length
+    for step in (1, 2):
+        wheel = railss.wheel_profile(_noisy_cone(tmp_path, step))
+        assert wheel.flange_root == pytest.approx(-0.032, abs=6e-4), step
+    # the built-in profiles keep their flange roots
+    assert railss.wheel_profile("S1002").flange_root == pytest.approx(-0.03545, abs=1e-12)
+    assert railss.wheel_profile("cone 1:20").flange_root == pytest.approx(-0.032, abs=1e-12)
+    for step in (4, 10):
+        wheel = railss.wheel_profile(_noisy_cone(tmp_path, step))
+        assert wheel.flange_root == pytest.approx(-0.032, abs=6e-4), step
+    geometry = railss.contact_geometry(_noisy_cone(tmp_path, 10), "60E1")  # every 0.5 mm
+    assert geometry.y_flange[1] > 3e-3
+
+
+def test_a_rough_profile_is_said_to_be_rough(tmp_path):
+    # noise finer than the 0.5 mm search grid makes the gaps jump: said, not "the wheels do
+    # not touch both rails"
+    with pytest.raises(ValueError, match=r"jumps by about .* micrometres .* rough on a scale "
+                                         r"below the 0.5 mm search grid"):
+        railss.contact_geometry(_noisy_cone(tmp_path, 1), "60E1")
+
+
+def test_amplitudes_below_what_the_table_resolves_are_refused(capsys):
+    # issue 17 item 20: amplitudes of 0.001 mm gave NaN "beyond the table"
+    geometry = cone_on_knife(1 / 40)
+    with pytest.raises(ValueError, match=r"amplitude 1e-06 m is below what this table "
+                                         r"resolves, about (\S+) m") as info:
+        railss.equivalent_conicity(geometry, [3e-3, 1e-6])
+    smallest = float(re.search(r"about (\S+) m", str(info.value)).group(1))
+    assert 5e-6 < smallest < 1e-4
+    # just above it, the conicity is right to the promised 1e-7 (the regression is exact
+    # to 2e-8 here); the estimate of the rounding is honest
+    table = railss.equivalent_conicity(geometry, [1.05 * smallest])
+    assert abs(table["conicity"][0] - table["conicity_regression"][0]) < 1e-7
+    assert cli.main(["conicity", "--amplitudes", "0.001"]) == 1
+    err = capsys.readouterr().err
+    assert ("amplitude 0.001 mm is below what this table resolves, about 0.051 mm" in err
+            and "0.001 looks like metres: give 1 mm" in err and "beyond" not in err)
+
+
+def test_a_nan_or_steep_inclination_is_said_to_be_one(capsys):
+    # issue 17 item 20: --inclination 1:nan said the rail does not reach 14 mm below its top
+    assert cli.main(["conicity", "--inclination", "1:nan"]) == 1
+    err = capsys.readouterr().err
+    assert "inclination '1:nan' must be '1:N' with N > 0" in err and "14 mm" not in err
+    with pytest.raises(ValueError, match=r"inclination '1:0.5' is steeper than 1:2"):
+        railss.contact_geometry("S1002", "60E1", inclination="1:0.5")
+
+
+def test_hertz_beyond_its_curvature_ratio_names_the_range():
+    # issue 17 item 21: scipy's "f(a) and f(b) must have different signs"
+    with pytest.raises(ValueError, match=r"curvature sums A = 1 and B = 1e\+24 \[1/m\] differ "
+                                         r"by a factor of 1e\+24, beyond the 1e\+10"):
+        railss.hertz_ellipse(1e4, 1.0, 1e24)
+    a, b = railss.hertz_ellipse(1e4, 1.0, 1e10)  # the last ratio computed
+    assert 0 < b < a and math.isfinite(a)
+    with pytest.raises(ValueError, match=r"E = 1e\+300 Pa is implausibly large"):
+        railss.hertz_ellipse(1e4, 1.0, 2.0, E=1e300)
+    with pytest.raises(ValueError, match=r"210 looks like GPa: give 2.1e\+11 Pa"):
+        railss.hertz_ellipse(1e4, 1.0, 2.0, E=210)
+
+
+def _pair_file(folder, **contact):
+    import tomli_w
+
+    data = railss.load_vehicle("manchester").to_dict()
+    wheelset = contact.pop("wheelset", {})
+    data["contact"].update(contact)
+    data["wheelset"].update(wheelset)
+    path = Path(folder) / "vehicle.toml"
+    path.write_bytes(tomli_w.dumps(data).encode())
+    return path
+
+
+@pytest.mark.parametrize("contact, says", [
+    ({"gauge": "1.435"}, "[contact] gauge must be a number [m], got '1.435'"),
+    ({"Q": "54546"}, "[contact] Q must be a finite number [N], got '54546'"),
+    ({"wheelset": {"r0": "0.46"}}, "[wheelset] r0 must be a finite number [m], got '0.46'"),
+    ({"E": "210e9"}, "[contact] Young's modulus E must be a number [Pa], got '210e9'"),
+    ({"inclination": "1:0"}, "[contact] inclination '1:0' must be '1:N' with N > 0"),
+    ({"gauge": 1435.0}, "[contact] gauge 1435 m is implausibly large"),
+])
+def test_a_vehicle_files_pair_names_the_file_and_key(tmp_path, contact, says):
+    # issue 17 items 6 and 21: one line naming the file and the key (a string r0 was
+    # "Unknown format code 'g'", a string gauge a TypeError)
+    path = _pair_file(tmp_path, **contact)
+    with pytest.raises(railss.VehicleError) as info:
+        railss.load_vehicle(path)
+    assert str(info.value).startswith(f"{path}: {says}")
+
+
+@pytest.mark.parametrize("inclination", [0, 0.0, "0", "1:inf"])
+def test_an_upright_rail_in_a_vehicle_file_is_one(tmp_path, inclination):
+    # issue 17 item 6: inclination 0 or 1:inf divided by zero; an upright rail is valid
+    vehicle = railss.load_vehicle(_pair_file(tmp_path, inclination=inclination))
+    assert "at 0 (upright)" in vehicle.notes["gamma"]
+    upright = railss.contact_parameters(Q=vehicle.Q, r0=vehicle.r0, inclination=0)
+    assert vehicle.gamma == upright["gamma"]
+
+
+def test_a_vehicle_files_profile_path_is_relative_to_the_file(tmp_path, monkeypatch):
+    # issue 17 item 18: resolved against the working directory; now against the vehicle
+    # file's folder, as a study file's vehicle is against the study file
+    folder = tmp_path / "vehicles"
+    (folder / "profiles").mkdir(parents=True)
+    built = railss.wheel_profile("S1002")
+    _write(folder / "profiles" / "worn.csv",
+           [f"{y * 1e3:.5f},{z * 1e3:.6f}" for y, z in zip(built.y[::4], built.z[::4])])
+    path = _pair_file(folder, wheel="profiles/worn.csv")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    vehicle = railss.load_vehicle(path)
+    resolved = str(folder.absolute() / "profiles" / "worn.csv")
+    assert vehicle.contact_pair["wheel"] == resolved and resolved in vehicle.notes["gamma"]
+    assert vehicle.gamma == pytest.approx(railss.load_vehicle("manchester").gamma, rel=2e-3)
+    # written elsewhere, the pair still finds its profile
+    vehicle.to_toml(elsewhere / "copy.toml")
+    assert railss.load_vehicle(elsewhere / "copy.toml").gamma == vehicle.gamma
+    # a missing file is named where it was looked for; built-in names are no paths
+    with pytest.raises(railss.VehicleError, match=re.escape(
+            f"wheel profile file {str(folder.absolute() / 'gone.csv')!r} does not exist")):
+        railss.load_vehicle(_pair_file(folder, wheel="gone.csv"))
+    (folder / "S1002").write_text("not a profile")
+    assert railss.load_vehicle(_pair_file(folder, wheel="S1002")).gamma == \
+        railss.load_vehicle("manchester").gamma
+    assert railss.load_vehicle("manchester").contact_pair["wheel"] == "S1002"
+
+
+def test_a_profile_named_like_a_cone_is_a_file(tmp_path, monkeypatch):
+    # "cone_measured.csv" was read as the cone "_measured.csv"
+    monkeypatch.chdir(tmp_path)
+    cone = railss.wheel_profile("cone 1:40")
+    _write(tmp_path / "cone_measured.csv",
+           [f"{y * 1e3:.4f},{z * 1e3:.6f}" for y, z in zip(cone.y[::4], cone.z[::4])])
+    assert railss.wheel_profile("cone_measured.csv").source == "file cone_measured.csv"
+    with pytest.raises(ValueError, match="inclination ' 1:0' must be"):
+        railss.wheel_profile("cone 1:0")
+
+
+def test_contact_parameters_take_a_profile_object():
+    # the curvature sums read the table's own profiles, not a file of their name
+    built = railss.wheel_profile("S1002")
+    mine = railss.contact.Profile("mine", "wheel", built.y, built.z, inner_face=-0.070)
+    assert railss.contact_parameters(wheel=mine, Q=5e4) == railss.contact_parameters(Q=5e4)
