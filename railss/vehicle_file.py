@@ -15,6 +15,7 @@ from pathlib import Path
 
 from . import _validate
 from .contact import PAIR_DEFAULTS, contact_parameters, inclination_text
+from .contact.profiles import profile_beside
 from .vehicle import CONTACT_DERIVED, PARAMETER_GROUPS, Vehicle, VehicleError
 
 __all__ = ["load_vehicle", "preset_names", "vehicle_from_dict"]
@@ -47,10 +48,11 @@ def load_vehicle(name_or_path):
         return name_or_path
     text = str(name_or_path)
     path = Path(text)
+    folder = None  # a file's: its [contact] profile files lie beside it
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise VehicleError(f"vehicle file {text!r} does not exist")
-        source, raw = str(path), path.read_bytes()
+        source, raw, folder = str(path), path.read_bytes(), path.parent
     else:
         names = preset_names()
         if text not in names:
@@ -62,6 +64,14 @@ def load_vehicle(name_or_path):
         data = tomllib.loads(raw.decode("utf-8-sig"))  # editors may prepend a BOM
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise VehicleError(f"{source}: not valid TOML: {error}") from None
+    contact = data.get("contact")
+    if folder is not None and isinstance(contact, dict):
+        # a relative profile path is relative to the vehicle file, as a study file's vehicle
+        # is to the study file (a built-in name is no path; absolute, so the pair's path
+        # holds wherever the vehicle is written)
+        beside = {key: profile_beside(contact[key], key, folder) for key in ("wheel", "rail")
+                  if key in contact}
+        data = {**data, "contact": {**contact, **beside}}
     return vehicle_from_dict(data, source=source)
 
 
@@ -148,6 +158,12 @@ def _derive_contact(data, source):
     if "r0" not in wheelset or "Q" not in contact:
         raise VehicleError(f"{source}: deriving the contact from profiles needs wheelset.r0 "
                            f"and contact.Q")
+    for table, key, unit in (("wheelset", "r0", "m"), ("contact", "Q", "N")):
+        try:  # named as the file names them (the derivation's messages say "wheel load Q")
+            _validate.number((wheelset if table == "wheelset" else contact)[key],
+                             f"[{table}] {key}", unit)
+        except ValueError as error:
+            raise VehicleError(f"{source}: {error}") from None
     known = {key for group in PARAMETER_GROUPS.values() for key in group}
     derive = [k for k in CONTACT_DERIVED if k in known]
     given = [k for k in derive if k in contact or k in wheelset]
@@ -162,7 +178,7 @@ def _derive_contact(data, source):
                                   flange_back=settings["flange_back"], r0=wheelset["r0"],
                                   E=settings["E"], nu=settings["nu"])
     except (ValueError, TypeError) as error:
-        raise VehicleError(f"{source}: [contact] profiles: {error}") from None
+        raise VehicleError(f"{source}: [contact] {error}") from None
     origin = (f"derived (railss.contact) from {settings['wheel']} on {settings['rail']} at "
               f"{inclination_text(settings['inclination'])}, gauge "
               f"{settings['gauge'] * 1e3:g} mm, flange-back {settings['flange_back'] * 1e3:g} "
