@@ -16,13 +16,38 @@ from .pair import setting
 from .profiles import rail_profile, wheel_profile
 
 __all__ = ["hertz_ellipse", "kalker_coefficients", "creep_coefficients",
-           "MAX_CURVATURE_RATIO", "E_RANGE"]
+           "MAX_CURVATURE_RATIO", "E_RANGE", "CURVATURE_RANGE", "LOAD_RANGE",
+           "check_load"]
 
 #: Largest ratio of the curvature sums :func:`hertz_ellipse` computes: an ellipse with
 #: b/a = 3e-6 (the eccentricity's root nears the end of its bracket, m = 1 - 1e-15, at 6e13).
 MAX_CURVATURE_RATIO = 1e10
 #: Young's moduli [Pa] accepted: from rubber-like to diamond (1.2e12), the stiffest solid.
 E_RANGE = (1e6, 1.2e12)
+#: Curvature sums [1/m] accepted: every radius from 0.5 nm to 500,000 km (beyond them the
+#: semi-axes leave the floats).
+CURVATURE_RANGE = (1e-9, 1e9)
+#: Normal loads [N] accepted: from 1 N (below it the semi-axes underflow long before 1e-300)
+#: to 1000 t on one wheel, 40 times the heaviest axles'.
+LOAD_RANGE = (1.0, 1e7)
+
+
+def check_load(Q, name="normal load Q"):
+    """The normal load(s) ``Q`` [N] as a float array, finite and inside :data:`LOAD_RANGE`."""
+    Q = (np.asarray(_validate.number(Q, name, "N", finite=False)) if np.ndim(Q) == 0
+         else _validate.array(Q, name, "N", finite=False))
+    bad = np.flatnonzero(~(np.isfinite(Q) & (Q > 0)).ravel())
+    if bad.size:
+        raise ValueError(f"{name} must be finite and > 0 [N], got "
+                         f"{_validate.show(float(Q.ravel()[bad[0]]))}")
+    low, high = LOAD_RANGE
+    bad = np.flatnonzero(~((Q >= low) & (Q <= high)).ravel())
+    if bad.size:
+        value = float(Q.ravel()[bad[0]])
+        raise ValueError(f"{name} = {value:g} N is implausibly "
+                         f"{'small' if value < low else 'large'} (expected {low:g} to {high:g} "
+                         f"N; a 25 t axle puts 1.2e5 N on each wheel)")
+    return Q
 
 
 def elastic_constants(E, nu):
@@ -42,13 +67,6 @@ def elastic_constants(E, nu):
     if not (math.isfinite(nu) and 0 <= nu <= 0.5):
         raise ValueError(f"Poisson's ratio nu must be in [0, 0.5], got {nu!r}")
     return E, nu
-
-
-def _load(Q):
-    """The normal load(s) [N] as a float array: numbers only (no bools, no strings)."""
-    if np.ndim(Q) == 0:
-        return np.asarray(_validate.number(Q, "normal load Q", "N", finite=False))
-    return _validate.array(Q, "normal load Q", "N", finite=False)
 
 
 def hertz_ellipse(Q, A, B, E=None, nu=None):
@@ -82,9 +100,14 @@ def hertz_ellipse(Q, A, B, E=None, nu=None):
     if not (A > 0 and B > 0 and math.isfinite(A) and math.isfinite(B)):
         raise ValueError(f"curvature sums must be finite and > 0 [1/m] (a Hertzian, "
                          f"non-conformal contact), got A = {A!r}, B = {B!r}")
-    Q = _load(Q)
-    if not np.all(np.isfinite(Q)) or np.any(Q <= 0):
-        raise ValueError(f"normal load Q must be finite and > 0 [N], got {Q!r}")
+    low, high = CURVATURE_RANGE
+    for name, value in (("A", A), ("B", B)):
+        if not low <= value <= high:
+            raise ValueError(f"curvature sum {name} = {value:g} 1/m is implausibly "
+                             f"{'small' if value < low else 'large'} (expected {low:g} to "
+                             f"{high:g} 1/m: half the inverse of a radius of 500,000 km to "
+                             f"0.5 nm)")
+    Q = check_load(Q)
     small, large = min(A, B), max(A, B)
     ratio = large / small
     if not ratio <= MAX_CURVATURE_RATIO:

@@ -11,8 +11,8 @@ import numpy as np
 
 from .. import _validate
 from .conicity import equivalent_conicity
-from .creep import creep_coefficients, curvature_sums, elastic_constants
-from .geometry import ContactGeometry, contact_geometry
+from .creep import check_load, creep_coefficients, curvature_sums, elastic_constants
+from .geometry import ContactGeometry, check_length, contact_geometry
 from .pair import PAIR_DEFAULTS, setting
 
 __all__ = ["contact_parameters", "gravitational_stiffness", "PAIR_DEFAULTS", "PARAMETER_Y"]
@@ -66,13 +66,9 @@ def contact_parameters(wheel=None, rail=None, Q=None,
     """
     if Q is None:
         raise TypeError("contact_parameters needs the wheel load Q [N]")
-    Q = _validate.number(Q, "wheel load Q", "N", finite=False)
-    if not (math.isfinite(Q) and Q > 0):
-        raise ValueError(f"wheel load Q must be > 0 [N], got {Q!r}")
-    amplitude = _validate.number(setting("amplitude", amplitude), "amplitude", "m", finite=False)
-    if not (math.isfinite(amplitude) and 0 < amplitude <= 0.05):
-        raise ValueError(f"amplitude must be in (0, 0.05] m, got {amplitude!r}"
-                         + (" (millimetres? give metres)" if amplitude > 0.05 else ""))
+    Q = float(check_load(_validate.number(Q, "wheel load Q", "N", finite=False),
+                         "wheel load Q"))  # one load: an array is no wheel load
+    amplitude = check_length(setting("amplitude", amplitude), "amplitude")
     E, nu = elastic_constants(setting("E", E), setting("nu", nu))
     if geometry is None:
         geometry = contact_geometry(setting("wheel", wheel), setting("rail", rail), gauge=gauge,
