@@ -795,10 +795,16 @@ def test_a_nan_or_steep_inclination_is_said_to_be_one(capsys):
 
 def test_hertz_beyond_its_curvature_ratio_names_the_range():
     # issue 17 item 21: scipy's "f(a) and f(b) must have different signs"
-    with pytest.raises(ValueError, match=r"curvature sums A = 1 and B = 1e\+24 \[1/m\] differ "
-                                         r"by a factor of 1e\+24, beyond the 1e\+10"):
+    with pytest.raises(ValueError, match=r"curvature sums A = 1e-06 and B = 1e\+06 \[1/m\] "
+                                         r"differ by a factor of 1e\+12, beyond the 1e\+10"):
+        railss.hertz_ellipse(1e4, 1e-6, 1e6)
+    with pytest.raises(ValueError, match=r"curvature sum B = 1e\+24 1/m is implausibly large "
+                                         r"\(expected 1e-09 to 1e\+09 1/m"):
         railss.hertz_ellipse(1e4, 1.0, 1e24)
-    a, b = railss.hertz_ellipse(1e4, 1.0, 1e10)  # the last ratio computed
+    for Q, says in ((1e300, "1e+300 N is implausibly large"), (5e-324, "implausibly small")):
+        with pytest.raises(ValueError, match=re.escape(says)):  # overflowed, underflowed
+            railss.hertz_ellipse(Q, 1.0, 2.0)
+    a, b = railss.hertz_ellipse(1e4, 0.1, 1e9)  # the last ratio computed
     assert 0 < b < a and math.isfinite(a)
     with pytest.raises(ValueError, match=r"E = 1e\+300 Pa is implausibly large"):
         railss.hertz_ellipse(1e4, 1.0, 2.0, E=1e300)
