@@ -152,10 +152,11 @@ def length_text(value, digits=6):
     return f"{value * _SCALE[unit]:.{digits}g} {unit}"
 
 
-def plausible(value, name):
+def plausible(value, name, label=None):
     """``""`` where the length ``value`` [m] is plausible for ``name`` (:data:`LENGTHS`), else
-    what is wrong with it: in the units of the interface (:func:`lengths_in`), with a unit
-    mix-up suggested only where the value, read in the other unit, would be plausible."""
+    what is wrong with it, naming ``label`` (default ``name``): in the units of the interface
+    (:func:`lengths_in`), with a unit mix-up suggested only where the value, read in the other
+    unit, would be plausible."""
     low, high = LENGTHS[name]
     if low < value <= high if low == 0 else low <= value <= high:
         return ""
@@ -179,7 +180,7 @@ def plausible(value, name):
         hint = f"; {value * 1e3:g} looks like metres: give {other * 1e3:g} mm"
     elif mix_up:
         hint = f"; {value:g} looks like millimetres: give {other:g} m"
-    return f"{name} {shown} {what} (expected {range_text}){hint}"
+    return f"{label or name} {shown} {what} (expected {range_text}){hint}"
 
 
 def check_length(value, name, label=None):
@@ -192,9 +193,9 @@ def check_length(value, name, label=None):
     if not math.isfinite(metres):
         raise ValueError(f"{label} must be a finite length [{unit}], got "
                          f"{metres * _SCALE[unit]!r}")
-    problem = plausible(metres, name)
+    problem = plausible(metres, name, label)
     if problem:
-        raise ValueError(label + problem[len(name):])
+        raise ValueError(problem)
     return metres
 
 
