@@ -37,13 +37,13 @@ def ramp_down_plot(ramp, ax=None):
     wheelsets = [c for c in table.columns if c.startswith("amplitude_w")]
     forces = ax.twinx()
     for i, column in enumerate(wheelsets):
-        colour = f"C{i}"
+        colour, number = f"C{i}", column.removeprefix("amplitude_w")  # "10" too
         ax.plot(table["speed"], 1000 * table[column], color=colour,
-                label=f"wheelset {column[-1]}: amplitude")
-        rms = f"sum_Y_rms_w{column[-1]}"
+                label=f"wheelset {number}: amplitude")
+        rms = f"sum_Y_rms_w{number}"
         if rms in table:
             forces.plot(table["speed"], table[rms] / 1000, color=colour, linestyle=":",
-                        linewidth=1, label=f"wheelset {column[-1]}: rms of ΣY over 100 m")
+                        linewidth=1, label=f"wheelset {number}: rms of ΣY over 100 m")
     threshold = context_value(table, "threshold")
     if threshold is not None:
         ax.axhline(1000 * threshold, color="grey", linewidth=0.8, linestyle="--",

@@ -214,10 +214,12 @@ def ramp_down(vehicle, v_start=None, v_end=None, rate=1.0, disturbance=None, *, 
         disturbance = clearance if math.isfinite(clearance) else 0.005
     disturbance = _validate.number(disturbance, "disturbance", "m")
     duration = settle + (v_start - v_end) / rate
-    # 50 samples per period of the hunting: the sampled maximum of a sine within 0.2 %
-    dt = min(1.0 / (50.0 * frequency), duration / 10.0)
-    _validate.check_size("the ramp", duration / dt, 8 * (2 * len(model.states) + 16),
+    # 50 samples per period of the hunting: the sampled maximum of a sine within 0.2 %;
+    # a whole number of steps, so that the ramp ends at v_end
+    count = duration * 50.0 * frequency
+    _validate.check_size("the ramp", count, 8 * (2 * len(model.states) + 16),
                          hint="a faster rate or a shorter ramp", items="time steps")
+    dt = duration / max(10, math.ceil(count * (1 - 1e-12)))
     n_w = model.lateral.size
     size = max(1, int(round(window / dt)))
     settled = int(round(settle / dt))
@@ -267,6 +269,7 @@ def _outcome(t, v, motion, threshold, settle, size):
     if motion[start:start + size].max() < threshold:
         return "no hunting", math.nan
     above = start + np.flatnonzero(motion[start:] >= threshold)
-    if t[-1] - t[above[-1]] < (size + 1) * (t[1] - t[0]):
+    # counted in samples, as the run's stop test: stopped when the last `size` are below
+    if t.size - 1 - above[-1] < size:
         return "still hunting", math.nan  # reached the threshold within the last window
     return "stopped", float(v[above[-1]])
