@@ -764,14 +764,27 @@ class _Signals:
                 (1.0 - w) * self.speed[k] + w * self.speed[k + 1])
 
 
+class _Derailed(Exception):
+    """Raised from the right-hand side at the first state beyond the derailment limit: odeint
+    and solve_ivp pass it on, so the integration stops there."""
+
+    def __init__(self, time, x):
+        super().__init__(time)
+        self.time, self.x = time, x
+
+
 def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=None,
-               segment=None):
-    """The nonlinear model integrated (:func:`_solve`), the states at every time of the grid
+               segment=None, limit=math.inf):
+    """The nonlinear model integrated (:func:`_solve_nonlinear`), the states at every time of the grid
     ``t``; in segments of ``segment`` seconds when a progress bar is shown or ``stop(times,
-    states)`` (those so far) may end the run early. Returns ``(states, k_end)``."""
+    states)`` (those so far) may end the run early. A wheelset beyond ``limit`` [m] from the
+    track raises :class:`_Derailed`. Returns ``(states, k_end)``."""
+    lateral = model.lateral
 
     def rhs(time, x):
         eta, v = signals(time)
+        if np.abs(x[lateral] - eta).max() > limit:
+            raise _Derailed(time, x.copy())
         return model.rhs(x, eta, v)
 
     def jac(time, x):
@@ -787,7 +800,8 @@ def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=N
     try:
         while k < t.size - 1:
             end = min(k + per, t.size - 1)
-            states[:, k + 1:end + 1] = _solve(rhs, jac, x, t[k:end + 1], method, rtol, atol)
+            states[:, k + 1:end + 1] = _solve_nonlinear(rhs, jac, x, t[k:end + 1], method,
+                                                        rtol, atol)
             if bar is not None:
                 bar.update(round(t[end] - t[k], 3))
             k, x = end, states[:, end]
@@ -799,7 +813,7 @@ def _integrate(model, t, signals, x0, method, rtol, atol, progress=False, stop=N
     return states, k
 
 
-def _solve(rhs, jac, x, t, method, rtol, atol):
+def _solve_nonlinear(rhs, jac, x, t, method, rtol, atol):
     """The states at the times ``t[1:]`` from ``x`` at ``t[0]``, shape ``(n, len(t) - 1)``."""
     from scipy.integrate import odeint, solve_ivp  # noqa: E402  (simulation only)
 
@@ -919,10 +933,17 @@ def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=
     if stop is not None and not callable(stop):
         raise ValueError(f"stop must be a function stop(times, states) -> bool, got "
                          f"{_validate.show(stop)}")
-    states, k = _integrate(model, t, signals, x0, method, rtol, atol, progress=progress,
-                           stop=stop, segment=None if progress is False and stop is None else 1.0)
+    margin = _validate.number(defaults["nonlinear.derailment"], 'defaults["nonlinear.derailment"]',
+                              "m", positive=True)
+    clearance = model.law.flange_clearance
+    limit = clearance + margin if math.isfinite(clearance) else _NO_RAIL
+    try:
+        states, k = _integrate(model, t, signals, x0, method, rtol, atol, progress=progress,
+                               stop=stop, limit=limit,
+                               segment=None if progress is False and stop is None else 1.0)
+    except _Derailed as derailed:
+        raise _derailment(model, derailed, signals, t, speed, x_start, margin) from None
     t, states, eta, speed = t[:k + 1], states[:, :k + 1], eta[:, :k + 1], speed[:k + 1]
-    _check_derailment(model, t, states, eta, speed, x_start)
     values = model.output(states, eta, speed)
     values = np.vstack([values, speed[None]])[rows]
     title = (f"Nonlinear response for {model.name} at {speed[0]:g} m/s" if not callable(v)
@@ -937,27 +958,22 @@ def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=
 _NO_RAIL = 0.1
 
 
-def _check_derailment(model, t, states, eta, speed, x_start):
-    """Raise :class:`DerailmentError` at the first sample where a wheelset is beyond its flange
-    clearance by more than ``defaults["nonlinear.derailment"]`` (docs/nonlinear.md)."""
-    clearance = model.law.flange_clearance
-    margin = _validate.number(defaults["nonlinear.derailment"], 'defaults["nonlinear.derailment"]',
-                              "m", positive=True)
-    limit = clearance + margin if math.isfinite(clearance) else _NO_RAIL
-    offsets = np.abs(states[model.lateral] - eta)
-    beyond = np.any(offsets > limit, axis=0)
-    if not beyond.any():
-        return
-    k = int(np.argmax(beyond))
-    i = int(np.argmax(offsets[:, k]))
-    from scipy.integrate import trapezoid  # noqa: E402
+def _derailment(model, derailed, signals, t, speed, x_start, margin):
+    """The :class:`DerailmentError` of a run that reached the derailment limit: when (time),
+    where (position on the track, speed) and which wheelset (docs/nonlinear.md)."""
+    from scipy.integrate import cumulative_trapezoid  # noqa: E402
 
-    distance = x_start + float(trapezoid(speed[:k + 1], t[:k + 1]))
+    time, x = derailed.time, derailed.x
+    eta, v = signals(time)
+    offsets = np.abs(x[model.lateral] - eta)
+    i = int(np.argmax(offsets))
+    distance = x_start + float(np.interp(time, t, cumulative_trapezoid(speed, t, initial=0.0)))
     wheelset = model.states[model.lateral[i]].removeprefix("y_w")
+    clearance = model.law.flange_clearance
     where = (f"beyond its flange clearance {1000 * clearance:.1f} mm by more than "
              f"{1000 * margin:.0f} mm" if math.isfinite(clearance)
              else f"more than {1000 * _NO_RAIL:.0f} mm, with no flange in reach")
-    raise DerailmentError(
-        f"derailment: wheelset {wheelset} is {1000 * offsets[i, k]:.1f} mm from the track "
-        f"centre line at t = {t[k]:.3f} s (x = {distance:.1f} m, v = {speed[k]:.4g} m/s), "
+    return DerailmentError(
+        f"derailment: wheelset {wheelset} is {1000 * offsets[i]:.1f} mm from the track "
+        f"centre line at t = {time:.3f} s (x = {distance:.1f} m, v = {v:.4g} m/s), "
         f"{where}; the simulation stops there (a derailment is not a result)")

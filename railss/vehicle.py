@@ -245,8 +245,9 @@ WHEEL_RAIL_GEOMETRIES = ("uniform", "pair")
 WHEEL_RAIL_PARAMETERS = (
     Parameter("friction", "wheel_rail", "-", "(0, 1]", "wheel-rail friction coefficient mu",
               hint="the friction coefficient mu, e.g. 0.3"),
-    Parameter("flange_clearance", "wheel_rail", "m", _NOT_NEGATIVE,
-              "lateral displacement of the wheelset at which the flange spring begins"),
+    Parameter("flange_clearance", "wheel_rail", "m", "(0, inf]",
+              "lateral displacement of the wheelset at which the flange spring begins "
+              "(inf: no flange in reach)"),
     Parameter("flange_stiffness", "wheel_rail", "N/m", _NOT_NEGATIVE,
               "flange spring stiffness, the rail's lateral stiffness, per wheelset"),
 )
@@ -269,7 +270,8 @@ def wheel_rail_value(key, value):
         ``friction`` a number in (0, 1] [-]; ``creep_law`` one of :data:`CREEP_LAWS` (any
         case, spaces or underscores for the hyphen); ``geometry`` ``"uniform"``, ``"pair"``
         or a contact table file path (a string with a file suffix, e.g. ``"table.csv"``; it
-        is not opened here); ``flange_clearance`` [m] in [0, 0.1]; ``flange_stiffness``
+        is not opened here); ``flange_clearance`` [m] in (0, 0.1], or inf (no flange in reach);
+        ``flange_stiffness``
         [N/m], 0 or at least 1e4.
 
     Returns
@@ -308,7 +310,7 @@ def wheel_rail_value(key, value):
                              + _validate.suggest(text.lower(), WHEEL_RAIL_GEOMETRIES))
         return text
     number = _WHEEL_RAIL_NUMBERS[key].check(value)
-    if key == "flange_clearance" and number > _CLEARANCE_LIMIT:
+    if key == "flange_clearance" and _CLEARANCE_LIMIT < number < math.inf:
         raise ValueError(f"flange_clearance = {number:g} m is not plausible (a wheelset's "
                          f"play to the flange is a few millimetres): give metres, e.g. 0.0091 "
                          f"for 9.1 mm")

@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 import railss
 from railss.contact.table import MIN_TABLE_ROWS, ContactTable, read_contact_table
 from railss.vehicle import WHEEL_RAIL_KEYS
-from railss.wheel_rail_settings import WheelRailSettings, wheel_rail_settings
+from railss.nonlinear_settings import WheelRailSettings, wheel_rail_settings
 
 SEED = railss.load_vehicle("seed").to_dict()
 GOOD_TABLE = "y,delta_r,angle_left,angle_right\n" + "\n".join(

@@ -357,8 +357,6 @@ def test_a_derailment_on_a_ramp_says_when_where_and_how_far():
     assert float(v) == pytest.approx(90.0 - 2.0 * t, abs=2e-3)
 
 
-@pytest.mark.xfail(strict=True, reason="response.py: a derailment is only looked for after the "
-                   "whole duration has been integrated, so the run does not stop there")
 def test_a_derailment_stops_the_integration_there():
     seen = []
 
@@ -373,8 +371,6 @@ def test_a_derailment_stops_the_integration_there():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="response.py: a derailed wheelset that then overflows "
-                   "is reported as 'the nonlinear simulation failed ... Integration successful.'")
 def test_a_derailment_that_overflows_later_is_still_a_derailment():
     with pytest.raises(railss.DerailmentError, match="derailment: wheelset 1"):
         railss.simulate_nonlinear(WHEELSET, 500.0, None, 40.0, {"y_w1": 0.001},
@@ -520,18 +516,12 @@ def test_the_plot_names_every_wheelset_of_a_table_with_many():
     assert len(figure.axes[1].get_lines()) == 10
 
 
-@pytest.mark.xfail(strict=True, reason="docs/nonlinear.md 'The flange' says flange_clearance = "
-                   "inf means no flange, but railss.vehicle.wheel_rail_value refuses inf (its "
-                   "range is [0, 0.1] m)")
 def test_the_documented_clearance_beyond_reach_is_accepted():
     system = railss.nonlinear_system(SEED, friction=0.3, flange_clearance=math.inf,
                                      flange_stiffness=1.46e7)
     assert system.model.law.flange_clearance == math.inf
 
 
-@pytest.mark.xfail(strict=True, reason="response.py defines _solve twice: simulate_nonlinear's "
-                   "(line ~802) replaces the frequency-domain one that frequency_response, "
-                   "rms_response and ride_index call (TypeError: missing 'atol')")
 def test_the_frequency_response_still_works_beside_the_nonlinear_simulation():
     response = railss.frequency_response("seed", 50.0, np.logspace(-1.0, 2.0, 20))
     assert np.all(np.isfinite(response.magnitude))

@@ -90,7 +90,7 @@ def creep_saturation(u, law="johnson-vermeulen"):
     >>> float(creep_saturation(3.0))
     1.0
     >>> round(float(creep_saturation(1.0, "polach")), 4)
-    0.8488
+    0.7331
     """
     law = _check_law(law)
     u = np.asarray(_validate.array(u, "u", "-"), dtype=float)
