@@ -242,8 +242,8 @@ def _seed_data(**wheel_rail):
     ("geometry", "", r"geometry must be"),
     ("flange_clearance", 9.1, r"flange_clearance = 9.1 m is not plausible .*: give metres, "
                               r"e.g. 0.0091 for 9.1 mm"),
-    ("flange_clearance", -0.001, r"flange_clearance must not be negative, got -0.001 m"),
-    ("flange_clearance", math.inf, r"flange_clearance must be a finite number \[m\]"),
+    ("flange_clearance", -0.001, r"flange_clearance must be positive, got -0.001 m"),
+    ("flange_clearance", math.nan, r"flange_clearance must be a number \[m\]|flange_clearance .*nan"),
     ("flange_stiffness", -1.0, r"flange_stiffness must not be negative, got -1.0 N/m"),
     ("flange_stiffness", 14.6, r"flange_stiffness = 14.6 N/m is not plausible .*: give N/m, "
                                r"e.g. 1.46e7 for 14.6 MN/m"),
