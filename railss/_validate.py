@@ -14,7 +14,8 @@ import os
 import numpy as np
 
 __all__ = ["SPEED_RANGE", "MEMORY_LIMIT", "ROUNDING_LIMIT", "show", "number", "count", "array",
-           "seed", "speeds", "speed", "check_size", "memory_limit", "check_conditioning"]
+           "seed", "speeds", "speed", "check_size", "memory_limit", "memory_size",
+           "size_text", "SettingError", "check_conditioning"]
 
 #: Speeds the model accepts [m/s]. Below 0.01 m/s the creep damping ``C_r / v`` outgrows
 #: every other term of ``A(v)`` by more than a million and the poles that matter drown in its
@@ -213,21 +214,67 @@ def speed(v, name="speed"):
     return float(array.ravel()[0])
 
 
-def memory_limit():
-    """The memory limit [bytes]: ``RAILSS_MAX_MEMORY`` if set (``8e9``, ``8G``, ``500M``),
-    else :data:`MEMORY_LIMIT`."""
-    text = os.environ.get("RAILSS_MAX_MEMORY", "").strip()
-    if not text:
-        return MEMORY_LIMIT
-    factor = {"K": 1e3, "M": 1e6, "G": 1e9, "T": 1e12}.get(text[-1].upper(), 1.0)
+#: The forms of a memory size (``RAILSS_MAX_MEMORY``, ``railss --max-memory``), for messages.
+SIZE_FORMS = ("bytes as a number (2000000000, 2e9) or a number with K, M, G or T, powers of "
+              "1000 (500M, 8G, 1.5T; a trailing B is allowed: 8GB), above 0")
+_SIZE_FACTORS = {"": 1.0, "K": 1e3, "M": 1e6, "G": 1e9, "T": 1e12}
+
+
+class SettingError(ValueError):
+    """A setting of the environment (``RAILSS_MAX_MEMORY``) is wrong, not an argument."""
+
+
+def memory_size(text, name="RAILSS_MAX_MEMORY"):
+    """A memory size [bytes] from its text: ``8e9``, ``8G``, ``500M``, ``1.5T``, ``8GB``.
+
+    The suffixes K, M, G and T are decimal (1e3 ... 1e12 bytes), as the messages print sizes;
+    any positive finite size is accepted (``1K``, a limit of 1000 bytes, refuses nearly every
+    computation, which is what it asks for).
+
+    Parameters
+    ----------
+    text : str
+        The size as written.
+    name : str or None
+        Where it was written, for the message (None: the message names only the text, for
+        an option whose name argparse adds).
+
+    Returns
+    -------
+    float
+        The size [bytes].
+
+    Raises
+    ------
+    ValueError
+        One line naming ``name``, the text and the accepted forms (a :class:`SettingError`
+        for the environment variable).
+    """
+    body = str(text).strip().upper()
+    body = body[:-1] if body.endswith("B") else body
+    suffix = body[-1:] if body[-1:] in _SIZE_FACTORS else ""
     try:
-        limit = float(text[:-1] if factor != 1.0 else text) * factor
+        size = float(body[:len(body) - len(suffix)]) * _SIZE_FACTORS[suffix]
     except ValueError:
-        limit = math.nan
-    if not (math.isfinite(limit) and limit > 0):
-        raise ValueError(f"RAILSS_MAX_MEMORY must be a size in bytes such as 8e9 or 8G, got "
-                         f"{text!r}")
-    return limit
+        size = math.nan
+    if not (math.isfinite(size) and size > 0):
+        setting = name == "RAILSS_MAX_MEMORY"
+        raise (SettingError if setting else ValueError)(
+            f"{f'{name}=' if name else ''}{str(text)!r} is not a memory size: give "
+            f"{SIZE_FORMS}" + ("; railss --max-memory SIZE overrides it" if setting else ""))
+    return size
+
+
+def memory_limit():
+    """The memory limit [bytes]: ``RAILSS_MAX_MEMORY`` if set (:func:`memory_size`: ``8e9``,
+    ``8G``, ``500M``), else :data:`MEMORY_LIMIT`.
+
+    Read when a guard asks (:func:`check_size`), never at import: a bad value fails only the
+    computation that needs the limit, with a message naming the variable. ``railss
+    --max-memory`` sets the variable for its command (so worker processes see it too).
+    """
+    text = os.environ.get("RAILSS_MAX_MEMORY", "").strip()
+    return memory_size(text) if text else MEMORY_LIMIT
 
 
 #: The one range syntax of the command line and the study files: ``START:STOP:N``, N values
@@ -273,7 +320,8 @@ def value_range(text, what="the values", unit=""):
     return np.linspace(start, stop, int(count))
 
 
-def _bytes(n):
+def size_text(n):
+    """A size [bytes] as the messages print it: ``"4.5 GB"``, ``"100 kB"``, ``"12 bytes"``."""
     for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if n >= size:
             return f"{n / size:.3g} {unit}"
@@ -296,14 +344,22 @@ def check_size(what, n_items, bytes_per_item, hint="", items="items"):
     items : str
         What the items are, e.g. ``"samples"``.
     """
-    need = float(n_items) * float(bytes_per_item)
+    given = n_items
+    try:
+        n_items = float(n_items)
+    except OverflowError:  # an integer beyond a float (10**400 samples)
+        n_items = math.inf
+    need = n_items * float(bytes_per_item)
     limit = memory_limit()
     if not need <= limit:
-        number_text = f"{float(n_items):.4g}" if n_items >= 1e6 or not math.isfinite(
-            n_items) else f"{int(n_items)}"
+        if math.isinf(n_items) and isinstance(given, numbers.Integral):
+            number_text = f"about 1e{len(str(abs(int(given)))) - 1}"
+        else:
+            number_text = f"{n_items:.4g}" if not n_items < 1e6 else f"{int(n_items)}"
+        amount = f"about {size_text(need)}" if math.isfinite(need) else "unbounded memory"
         raise ValueError(
-            f"{what} would need about {_bytes(need)} (for {number_text} {items}), more than "
-            f"the limit of {_bytes(limit)}; {hint + ', or ' if hint else ''}raise the limit with "
+            f"{what} would need {amount} (for {number_text} {items}), more than "
+            f"the limit of {size_text(limit)}; {hint + ', or ' if hint else ''}raise the limit with "
             "RAILSS_MAX_MEMORY (e.g. 8G) or railss --max-memory")
 
 

@@ -90,6 +90,8 @@ def _values(text, what="the values", unit=""):
     from . import _validate
     try:
         return _validate.value_range(text, what, unit)
+    except _validate.SettingError as error:  # the environment is wrong, not this option:
+        raise _Setting(str(error)) from None  # not argparse's "argument --values: ..."
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
 
@@ -355,9 +357,11 @@ def build_parser():
     parser = argparse.ArgumentParser(
         prog="railss", description="Lateral dynamics and hunting stability of railway vehicles.")
     parser.add_argument("--version", action="version", version=f"railss {__version__}")
-    parser.add_argument("--max-memory", metavar="SIZE",
-                        help="largest memory one computation may claim, e.g. 8G (default: "
-                             "RAILSS_MAX_MEMORY, else 2G); larger ones are refused at once")
+    parser.add_argument("--max-memory", metavar="SIZE", action=_MaxMemory,
+                        help="largest memory one computation may claim: bytes (2e9) or a "
+                             "number with K, M, G or T, powers of 1000 (500M, 8G); larger "
+                             "ones are refused at once (default: RAILSS_MAX_MEMORY, else 2G; "
+                             "this option wins over the variable)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = commands.add_parser("critical-speed", help="the linear critical speed of a vehicle",
@@ -553,25 +557,28 @@ def main(argv=None):
     """Run the command line; returns the exit code (0, 1, 2 or 130; README "Reliability")."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = "?"
+    limit = os.environ.get("RAILSS_MAX_MEMORY")  # --max-memory sets it for this command only
     try:
         args = build_parser().parse_args(argv)
         args.argv = argv
         command = args.command
-        with contextlib.ExitStack() as stack:
-            stack.enter_context(one_line_warnings(f"railss {command}"))
-            if args.max_memory:
-                stack.enter_context(_memory_limit(args.max_memory))
+        with one_line_warnings(f"railss {command}"):
             _check_outputs(args)
             return args.run(args)
+    except _Setting as error:  # found while parsing: the command is the first word
+        command = next((a for a in argv if not a.startswith("-")), "?")
+        print(f"railss {command}: error: {error}", file=sys.stderr)
+        return 1
     except BrokenPipeError:  # the reader went away (| head): not an error of ours
         sys.stdout = None
         return 0
     except KeyboardInterrupt:
         print(f"railss {command}: interrupted", file=sys.stderr)
         return 130
-    except MemoryError:
-        print(f"railss {command}: error: out of memory; ask for a smaller computation",
-              file=sys.stderr)
+    except MemoryError:  # a size railss.check_size should have refused first
+        print(f"railss {command}: error: out of memory {_limit_text()}; ask for a smaller "
+              "computation (railss should have refused it with an estimate: please report "
+              "it)", file=sys.stderr)
         return 1
     except EXPECTED as error:
         print(f"railss {command}: error: {' '.join(str(error).split())}", file=sys.stderr)
@@ -583,6 +590,11 @@ def main(argv=None):
               f"{' '.join(str(error).split())} (a bug in railss; RAILSS_DEBUG=1 shows the "
               "traceback)", file=sys.stderr)
         return 1
+    finally:
+        if limit is None:
+            os.environ.pop("RAILSS_MAX_MEMORY", None)
+        else:
+            os.environ["RAILSS_MAX_MEMORY"] = limit
 
 
 def _check_outputs(args):
@@ -595,20 +607,33 @@ def _check_outputs(args):
             check(path, f"--{name}")
 
 
-@contextlib.contextmanager
-def _memory_limit(size):
-    """``--max-memory``: RAILSS_MAX_MEMORY for the duration of the command."""
+class _Setting(Exception):
+    """A bad setting of the environment (``RAILSS_MAX_MEMORY``) met while parsing: not a
+    ValueError, which argparse would turn into a usage error of the option being parsed."""
+
+
+class _MaxMemory(argparse.Action):
+    """``--max-memory SIZE``: checked, and set as RAILSS_MAX_MEMORY at once, so that the
+    values parsed after it (``--values``' size check) and the worker processes of the command
+    see it, and a bad RAILSS_MAX_MEMORY is never read; :func:`main` restores the variable."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import _validate
+        try:
+            _validate.memory_size(values, name=None)
+        except ValueError as error:
+            raise argparse.ArgumentError(self, str(error)) from None
+        os.environ["RAILSS_MAX_MEMORY"] = values.strip()
+        setattr(namespace, self.dest, values)
+
+
+def _limit_text():
+    """Where a MemoryError came, against the size limit in force."""
     from . import _validate
-    before = os.environ.get("RAILSS_MAX_MEMORY")
-    os.environ["RAILSS_MAX_MEMORY"] = size
     try:
-        _validate.memory_limit()  # a bad size is an error now
-        yield
-    finally:
-        if before is None:
-            del os.environ["RAILSS_MAX_MEMORY"]
-        else:
-            os.environ["RAILSS_MAX_MEMORY"] = before
+        return f"before the size limit of {_validate.size_text(_validate.memory_limit())}"
+    except ValueError:
+        return "(RAILSS_MAX_MEMORY is not a size)"
 
 
 if __name__ == "__main__":
