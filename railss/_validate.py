@@ -358,8 +358,8 @@ def check_size(what, n_items, bytes_per_item, hint="", items="items"):
             number_text = f"{n_items:.4g}" if not n_items < 1e6 else f"{int(n_items)}"
         amount = f"about {size_text(need)}" if math.isfinite(need) else "unbounded memory"
         raise ValueError(
-            f"{what} would need {amount} (for {number_text} {items}), more than "
-            f"the limit of {size_text(limit)}; {hint + ', or ' if hint else ''}raise the limit with "
+            f"{what} would need {amount} (for {number_text} {items}), more than the limit "
+            f"of {size_text(limit)}; {hint + ', or ' if hint else ''}raise the limit with "
             "RAILSS_MAX_MEMORY (e.g. 8G) or railss --max-memory")
 
 
