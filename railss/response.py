@@ -132,6 +132,25 @@ def _check_omega(omega):
     return omega
 
 
+def check_frequency_response_size(n_frequencies, n_outputs, n_inputs=1,
+                                  what="the frequency response"):
+    """The memory guard of :func:`frequency_response` (:func:`railss._validate.check_size`):
+    a complex gain [16 bytes] per frequency, output and input (the batched solve works in
+    chunks of frequencies); ``what`` names it in the message (a study's several
+    responses)."""
+    _validate.check_size(what, n_frequencies, 16 * n_outputs * n_inputs,
+                         hint="fewer frequencies", items="frequencies")
+
+
+def check_simulation_size(sys, n_steps, n_outputs, what="the simulation",
+                          hint="a shorter duration or a longer dt"):
+    """The memory guard of :func:`simulate` (:func:`railss._validate.check_size`): per time
+    step the states (twice) and the inputs of the recursion [:data:`_SAMPLE_BYTES` each], and
+    the ``n_outputs`` kept [8 bytes each]; ``sys`` is the vehicle's :func:`state_space`."""
+    _validate.check_size(what, n_steps, _SAMPLE_BYTES * (sys.nstates + sys.ninputs)
+                         + 8 * n_outputs, hint=hint, items="time steps")
+
+
 def frequency_response(vehicle, v, omega, track=True, outputs=None):
     """Frequency response to the track profile, wheelset delays exact (docs/model.md "Track
     input").
@@ -182,9 +201,7 @@ def frequency_response(vehicle, v, omega, track=True, outputs=None):
     sys = state_space(vehicle, v)
     omega = _check_omega(omega)
     rows, names = _output_rows(sys, outputs)
-    _validate.check_size("the frequency response", omega.size,
-                         16 * len(rows) * (1 if track else sys.ninputs), hint="fewer frequencies",
-                         items="frequencies")
+    check_frequency_response_size(omega.size, len(rows), 1 if track else sys.ninputs)
     _warn_unstable(vehicle, float(v), "frequency response")
     a, b, c, d = sys.A, sys.B, sys.C[rows], sys.D[rows]
     if track:
@@ -364,9 +381,7 @@ def simulate(vehicle, v, profile, duration, dt=None, outputs=None, initial_state
                           f"out for a step that ends exactly at the duration)", stacklevel=2)
     n_steps = steps + 1
     full = state_space(vehicle, v)
-    _validate.check_size("the simulation", n_steps, _SAMPLE_BYTES * (full.nstates + full.ninputs)
-                         + 8 * (full.noutputs if outputs is None else len(outputs)),
-                         hint="a shorter duration or a longer dt", items="time steps")
+    check_simulation_size(full, n_steps, full.noutputs if outputs is None else len(outputs))
     growth = _warn_unstable(vehicle, v, "simulation")
     rows, names = _output_rows(full, outputs)
     sys = control.ss(full.A, full.B, full.C[rows], full.D[rows], states=full.state_labels,

@@ -27,12 +27,14 @@ from .config import defaults
 from .contact import (ContactGeometry, EquivalentConicity, contact_geometry,
                       equivalent_conicity)
 from .contact.parameters import PARAMETER_Y
-from .model import layout_coordinates
-from .response import (CARBODY_OUTPUTS, WHEELSET_OUTPUTS, UnstableWarning, frequency_response,
-                       rms_response, ride_index, simulate)
+from .model import layout_coordinates, linear_model, state_space
+from .response import (CARBODY_OUTPUTS, WHEELSET_OUTPUTS, UnstableWarning,
+                       check_frequency_response_size, check_simulation_size, default_dt,
+                       frequency_response, rms_response, ride_index, simulate)
 from .stability import (AmplitudeSweep, critical_speed, critical_speed_amplitude,
                         critical_speed_sweep, growth_rate, modes, pole_locus, sensitivity,
                         stability_map)
+from .stability.parametric import check_map_size, sensitivity_parameters as sensitivity_names
 from .track import random_profile, track_psd
 from .vehicle_file import load_vehicle
 
@@ -63,6 +65,7 @@ def speed_grid(v_min=None, v_max=None, n=None):
     low, high = _validate.speed_range(low if v_min is None else v_min,
                                       high if v_max is None else v_max)
     n = _validate.count(defaults["study.n_speeds"] if n is None else n, "n", minimum=2)
+    _validate.check_size("the speed grid", n, 8, hint="fewer speeds", items="speeds")
     return np.linspace(low, high, n)
 
 
@@ -87,11 +90,13 @@ def conicity_grid(gamma_min=None, gamma_max=None, n=None):
     high = _validate.number(high if gamma_max is None else gamma_max, "gamma_max", "-",
                             minimum=0)
     n = _validate.count(defaults["study.n_conicities"] if n is None else n, "n", minimum=2)
+    _validate.check_size("the conicity grid", n, 8, hint="fewer conicities",
+                         items="conicities")
     return np.linspace(low, high, n)
 
 
 def _grid(values, name, positive):
-    grid = np.asarray(values, dtype=float).ravel()
+    grid = _validate.array(values, name, finite=False).ravel()
     if len(grid) < 2 or not np.all(np.isfinite(grid)) or np.any(np.diff(grid) <= 0):
         ends = f"{grid[0]:g} to {grid[-1]:g}, {grid.size} values" if grid.size else "none"
         raise ValueError(f"{name} must be at least two increasing finite values, got {ends}")
@@ -100,6 +105,20 @@ def _grid(values, name, positive):
     if not positive and grid[0] < 0:
         raise ValueError(f"{name} must not be negative, got {grid[0]:g}")
     return grid
+
+
+def _bode_hz(value):
+    """``(lowest [Hz], highest [Hz], count)`` of the frequency responses, checked."""
+    message = (f"bode_hz must be (lowest > 0, highest, count >= 2) [Hz], got "
+               f"{_validate.show(value)}")
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+        raise ValueError(message)
+    low = _validate.number(value[0], "bode_hz: the lowest frequency", "Hz", positive=True)
+    high = _validate.number(value[1], "bode_hz: the highest frequency", "Hz", positive=True)
+    count = _validate.count(value[2], "bode_hz: the count", minimum=2)
+    if not low < high:
+        raise ValueError(message + ": need lowest < highest")
+    return low, high, count
 
 
 def _tuple_of_speeds(values, name):
@@ -257,7 +276,8 @@ class StabilityStudy:
     duration : float, optional
         Simulated time of each time response [s].
     growth_limit : float, optional
-        Where unstable, a time response stops when its fastest mode has grown by this factor.
+        Where unstable, a time response stops when its fastest mode has grown by this factor
+        [-], > 1.
     track_seed : int, optional
         Seed of the random track of the time responses.
     contact_amplitudes : array_like, optional
@@ -278,30 +298,42 @@ class StabilityStudy:
         #: How the vehicle was given, when by name or file (the report's command repeats it).
         self.source = str(vehicle) if isinstance(vehicle, (str, os.PathLike)) else None
         self.vehicle = load_vehicle(vehicle)
+        # Every argument is checked here, sizes included, so that run() refuses nothing that
+        # could have been refused before the first computation.
+        if n_speeds is not None:
+            n_speeds = _validate.count(n_speeds, "n_speeds", minimum=2)
         self.speeds = _grid(speed_grid(n=n_speeds) if speeds is None else speeds, "speeds",
                             positive=True)
         self.conicities = _grid(conicity_grid() if conicities is None else conicities,
                                 "conicities", positive=False)
+        check_map_size(linear_model(self.vehicle), len(self.conicities), len(self.speeds))
         self.bode_speeds = _tuple_of_speeds(bode_speeds, "bode_speeds")
         self.time_speeds = _tuple_of_speeds(time_speeds, "time_speeds")
         self.mode_speeds = _tuple_of_speeds(mode_speeds, "mode_speeds")
         self.track = str(defaults["study.track"] if track is None else track)
         track_psd(self.track)  # an unknown class fails here, not half-way through run()
-        self.sensitivity_parameters = (None if sensitivity_parameters is None
-                                       else tuple(sensitivity_parameters))
-        low, high, count = defaults["study.bode_hz"] if bode_hz is None else bode_hz
-        if not (0 < float(low) < float(high) and int(count) >= 2):
-            raise ValueError(f"bode_hz must be (lowest > 0, highest, count >= 2) [Hz], got "
-                             f"{bode_hz!r}")
-        self.bode_hz = (float(low), float(high), int(count))
+        self.sensitivity_parameters = (None if sensitivity_parameters is None else tuple(
+            sensitivity_names(self.vehicle, sensitivity_parameters)))
+        self.bode_hz = _bode_hz(defaults["study.bode_hz"] if bode_hz is None else bode_hz)
+        # every frequency response of the study, kept together: at most three default speeds
+        check_frequency_response_size(
+            self.bode_hz[2] * len(self.bode_speeds or (0, 0, 0)),
+            len(self.outputs(WHEELSET_OUTPUTS + CARBODY_OUTPUTS)),
+            what="the frequency responses of the study")
         self.duration = _validate.number(
             defaults["study.duration"] if duration is None else duration, "duration", "s",
             positive=True)
         self.growth_limit = _validate.number(
             defaults["study.growth_limit"] if growth_limit is None else growth_limit,
-            "growth_limit", "-", positive=True)
-        self.track_seed = int(defaults["study.track_seed"] if track_seed is None
-                              else track_seed)
+            "growth_limit", "-")
+        if not self.growth_limit > 1:  # log(growth_limit) is the time it may grow for
+            raise ValueError(f"growth_limit must be a factor > 1 [-] (an unstable time "
+                             f"response stops when its fastest mode has grown by it; default "
+                             f"{defaults['study.growth_limit']:g}), got "
+                             f"{_validate.show(self.growth_limit)}")
+        self.track_seed = _validate.count(
+            defaults["study.track_seed"] if track_seed is None else track_seed, "track_seed",
+            minimum=0)
         self.contact_amplitudes = _grid(np.arange(1, 17) * 0.5e-3 if contact_amplitudes is None
                                         else contact_amplitudes, "contact_amplitudes",
                                         positive=False)
@@ -395,6 +427,17 @@ class StabilityStudy:
         try:
             next_step()
             critical = critical_speed(vehicle, v_min=lo, v_max=hi)
+            # the speeds follow from the critical speed; then the time responses' sizes are
+            # known: refused now, not after the sweeps
+            policy = dict((v, where) for v, where in self.default_mode_speeds(critical))
+            mode_speeds = self.mode_speeds or tuple(policy)
+            time_speeds = self.time_speeds or mode_speeds
+            bode_speeds = self.bode_speeds or self.default_bode_speeds(critical)
+            every = sorted(set(mode_speeds) | set(time_speeds) | set(bode_speeds))
+            rates = dict(zip(every, np.atleast_1d(growth_rate(vehicle, every)).tolist()))
+            labels = {v: self._label(v, critical, policy.get(v), rates[v]) for v in every}
+            profile = random_profile(self.track, seed=self.track_seed)
+            self._check_time_responses(time_speeds, rates, profile)
             next_step()
             locus = pole_locus(vehicle, self.speeds)
             next_step()
@@ -406,14 +449,6 @@ class StabilityStudy:
             if critical.status == "critical":
                 table = sensitivity(vehicle, self.sensitivity_parameters, v_min=lo, v_max=hi)
 
-            policy = dict((v, where) for v, where in self.default_mode_speeds(critical))
-            mode_speeds = self.mode_speeds or tuple(policy)
-            time_speeds = self.time_speeds or mode_speeds
-            bode_speeds = self.bode_speeds or self.default_bode_speeds(critical)
-            every = sorted(set(mode_speeds) | set(time_speeds) | set(bode_speeds))
-            rates = dict(zip(every, np.atleast_1d(growth_rate(vehicle, every)).tolist()))
-            labels = {v: self._label(v, critical, policy.get(v), rates[v]) for v in every}
-
             next_step()
             mode_tables = {v: modes(vehicle, v) for v in mode_speeds}
             next_step()
@@ -423,7 +458,6 @@ class StabilityStudy:
                 responses = {v: frequency_response(vehicle, v, self.omega, outputs=outputs)
                              for v in bode_speeds}
                 next_step()
-                profile = random_profile(self.track, seed=self.track_seed)
                 simulations = {v: simulate(vehicle, v, profile, self._duration(rates[v]),
                                            outputs=self.outputs(TIME_OUTPUTS))
                                for v in time_speeds}
@@ -470,6 +504,16 @@ class StabilityStudy:
         if critical.status == "critical":
             return f"{v / critical.speed:.3g} v_c, {state}"
         return state
+
+    def _check_time_responses(self, speeds, rates, profile):
+        """Refuse time responses that together would outgrow the memory limit (the guard of
+        :func:`railss.simulate`, each at its duration and default time step)."""
+        steps = sum(self._duration(rates[v]) / default_dt(self.vehicle, v, profile) + 1
+                    for v in speeds)
+        check_simulation_size(state_space(self.vehicle, speeds[0]), steps,
+                              len(self.outputs(TIME_OUTPUTS)),
+                              what="the time responses of the study",
+                              hint="a shorter duration or fewer time_speeds")
 
     def _duration(self, rate):
         """The simulated time [s]: shorter where the fastest mode grows beyond the limit."""

@@ -231,6 +231,10 @@ def critical_speed(vehicle, v_min=None, v_max=None, tol=None, n_grid=None, metho
     v_min, v_max = float(v_min), float(v_max)
     if _method(method, model) == "exact":
         return _critical_exact(vehicle, model, v_min, v_max, tol)
+    # before the grid is made: the speed, then A(v) and its eigen-solve, per grid speed (as
+    # LinearModel.state_matrix counts them)
+    _validate.check_size("the grid search", n_grid, 8 + 3 * model.state_matrices[0].nbytes,
+                         hint="a smaller n_grid", items="grid speeds")
     return _critical_grid(vehicle, model, v_min, v_max, tol, int(n_grid))
 
 

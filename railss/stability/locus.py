@@ -174,6 +174,9 @@ def pole_locus(vehicle, speeds, tol=None):
         raise ValueError("speeds must be at least two strictly increasing speeds [m/s], got "
                          f"{np.array2string(speeds, threshold=6)}")
     model = linear_model(vehicle)
+    # per speed: A(v), its eigenvectors (complex: twice A) and their copy ordered into branches
+    _validate.check_size("the pole locus", speeds.size, 5 * model.state_matrices[0].nbytes,
+                         hint="fewer speeds", items="speeds")
     with _dense.single_threaded_blas():
         values, vectors = np.linalg.eig(model.state_matrix(speeds))
     branches, vectors = track(values, vectors)

@@ -124,7 +124,7 @@ def critical_speed_sweep(vehicle, parameter, values, progress=False, **kwargs):
     """
     vehicle = load_vehicle(vehicle)
     names = parameter_names(parameter)
-    values = np.atleast_1d(np.asarray(values, dtype=float))
+    values = np.atleast_1d(_validate.array(values, "values", finite=False))
     rows, result = [], None
     for value in progress_bar(values, desc=f"critical speed over {'='.join(names)}",
                               progress=progress):
@@ -205,6 +205,24 @@ class StabilityMap:
         return stability_map_plot(self, **kwargs)
 
 
+def check_map_size(model, n_values, n_speeds):
+    """Refuse, before anything is built, a :func:`stability_map` too large for the memory
+    limit (:func:`railss._validate.check_size`): per grid point its three results [8 bytes
+    each], per value its ``A_0`` and ``A_1``, and the batch eigen-solved at once (at most
+    :data:`BATCH` matrices, or one value's row of speeds): each ``A(v)``, the temporary it is
+    summed from, the solver's copy, and its eigenvalues.
+
+    ``model`` is the base vehicle's LinearModel (its number of states stands for every
+    value's).
+    """
+    a0 = model.state_matrices[0]
+    points = float(n_values) * float(n_speeds)
+    batch = max(BATCH, float(n_speeds)) * (3 * a0.nbytes + 16 * a0.shape[0])
+    need = 3 * 8 * points + 2 * a0.nbytes * float(n_values) + batch
+    _validate.check_size("the stability map", points, need / points if points else 0.0,
+                         hint="fewer speeds or values", items="grid points")
+
+
 def stability_map(vehicle, speeds, parameter, values):
     """Largest real part and least damping ratio over a grid of parameter values and speeds.
 
@@ -240,12 +258,13 @@ def stability_map(vehicle, speeds, parameter, values):
     """
     vehicle = load_vehicle(vehicle)
     names = parameter_names(parameter)
-    values = np.atleast_1d(np.asarray(values, dtype=float))
-    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    values = np.atleast_1d(_validate.array(values, "values", finite=False))
+    speeds = np.atleast_1d(_validate.array(speeds, "speeds", "m/s", finite=False))
     if values.ndim != 1 or speeds.ndim != 1 or not (values.size and speeds.size):
         raise ValueError(f"speeds and values must be non-empty one-dimensional arrays, got "
                          f"shapes {speeds.shape} and {values.shape}")
     _validate.speeds(speeds)
+    check_map_size(linear_model(vehicle), values.size, speeds.size)
     matrices = [linear_model(_with(vehicle, names, value)).state_matrices for value in values]
     inv_speed = 1.0 / speeds
     shape = (len(values), len(speeds))
@@ -387,6 +406,21 @@ class SensitivityTable(ResultTable):
         return sensitivity_plot(self, **kwargs)
 
 
+def sensitivity_parameters(vehicle, parameters=None):
+    """The parameters of :func:`sensitivity` as a list of names, checked (an unknown name, or
+    one whose value is zero or infinite, is refused); None: every numeric parameter of
+    ``vehicle`` that is not zero and finite."""
+    values = vehicle.parameters()
+    if parameters is None:
+        return [p for p, value in values.items() if value != 0 and math.isfinite(value)]
+    names = list(parameter_names(parameters))
+    zero = [p for p in names if values[p] == 0 or not math.isfinite(values[p])]
+    if zero:
+        raise ValueError(f"parameter(s) {', '.join(zero)} are zero or infinite: a "
+                         "relative change of them is undefined")
+    return names
+
+
 def sensitivity(vehicle, parameters=None, rel_step=None, tol=None, progress=False, **kwargs):
     """Relative change of the critical speed per relative change of each parameter.
 
@@ -437,14 +471,7 @@ def sensitivity(vehicle, parameters=None, rel_step=None, tol=None, progress=Fals
     if not (0 < rel_step < 1):
         raise ValueError(f"rel_step must be between 0 and 1, got {_validate.show(rel_step)}")
     values = vehicle.parameters()
-    if parameters is None:
-        names = [p for p, value in values.items() if value != 0 and math.isfinite(value)]
-    else:
-        names = list(parameter_names(parameters))
-        zero = [p for p in names if values[p] == 0 or not math.isfinite(values[p])]
-        if zero:
-            raise ValueError(f"parameter(s) {', '.join(zero)} are zero or infinite: a "
-                             "relative change of them is undefined")
+    names = sensitivity_parameters(vehicle, parameters)
     base = critical_speed(vehicle, tol=tol, **kwargs)
     if base.status != "critical":
         raise ValueError(f"vehicle {vehicle.name!r} has no critical speed in the range "
