@@ -23,7 +23,8 @@ __all__ = ["SPEED_RANGE", "MEMORY_LIMIT", "ROUNDING_LIMIT", "show", "number", "c
 #: constant coefficients describes no wheel-rail contact, and the searches lose their scale.
 SPEED_RANGE = (0.01, 1000.0)
 #: Default limit of the memory one computation may claim [bytes]; raise it with the
-#: environment variable ``RAILSS_MAX_MEMORY`` (e.g. ``8e9`` or ``8G``) or ``railss --max-memory``.
+#: environment variable ``RAILSS_MAX_MEMORY`` (e.g. ``8e9`` or ``8G``: :func:`memory_size`) or
+#: ``railss --max-memory``; :func:`check_size` reads it when it sizes a computation.
 MEMORY_LIMIT = 2e9
 #: Largest rounding error of the poles [1/s], about ``eps ||A(v)||``, at which the stability
 #: decision still means something: a growth rate of 0.01 1/s doubles an amplitude in 70 s.
@@ -273,8 +274,8 @@ def memory_limit():
     computation that needs the limit, with a message naming the variable. ``railss
     --max-memory`` sets the variable for its command (so worker processes see it too).
     """
-    text = os.environ.get("RAILSS_MAX_MEMORY", "").strip()
-    return memory_size(text) if text else MEMORY_LIMIT
+    text = os.environ.get("RAILSS_MAX_MEMORY", "")
+    return memory_size(text) if text.strip() else MEMORY_LIMIT  # the message shows it as set
 
 
 #: The one range syntax of the command line and the study files: ``START:STOP:N``, N values
@@ -331,12 +332,18 @@ def size_text(n):
 def check_size(what, n_items, bytes_per_item, hint="", items="items"):
     """Refuse, before allocating, a computation that would need more than the memory limit.
 
+    The one estimate-and-refuse guard of railss: every function that allocates in proportion
+    to an argument calls it (directly or through a guard of its module, e.g.
+    :func:`railss.response.check_simulation_size`) before it allocates; the limit is
+    :func:`memory_limit`, read now.
+
     Parameters
     ----------
     what : str
         What would be allocated, e.g. ``"the simulation"``.
-    n_items : float
-        How many items (samples, speeds, ...), said in the message; may be huge or inf.
+    n_items : int or float
+        How many items (samples, speeds, ...), said in the message; may be huge (an integer
+        beyond a float) or inf.
     bytes_per_item : float
         Memory per item [bytes].
     hint : str

@@ -135,10 +135,10 @@ def _check_omega(omega):
 def check_frequency_response_size(n_frequencies, n_outputs, n_inputs=1,
                                   what="the frequency response"):
     """The memory guard of :func:`frequency_response` (:func:`railss._validate.check_size`):
-    a complex gain [16 bytes] per frequency, output and input (the batched solve works in
-    chunks of frequencies); ``what`` names it in the message (a study's several
-    responses)."""
-    _validate.check_size(what, n_frequencies, 16 * n_outputs * n_inputs,
+    a complex gain [16 bytes] per frequency, output and input, twice (the solve's and
+    python-control's copy; the batched solve itself works in chunks of frequencies), and the
+    frequency [8 bytes]; ``what`` names it in the message (a study's several responses)."""
+    _validate.check_size(what, n_frequencies, 8 + 2 * 16 * n_outputs * n_inputs,
                          hint="fewer frequencies", items="frequencies")
 
 

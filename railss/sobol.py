@@ -161,10 +161,10 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=Non
     if bad.any():
         statuses = table.loc[bad, "status"].value_counts().to_dict() \
             if "status" in table.columns else {}
+        counted = f" ({', '.join(f'{k}: {v}' for k, v in statuses.items())})" if statuses else ""
         raise ValueError(
-            f"{int(bad.sum())} of {len(y)} variants have no finite {output} "
-            f"({', '.join(f'{k}: {v}' for k, v in statuses.items())}): widen the speed range "
-            f"or narrow the distributions so that every variant has one")
+            f"{int(bad.sum())} of {len(y)} variants have no finite {output}{counted}: widen "
+            f"the speed range or narrow the distributions so that every variant has one")
     # The estimators divide by the variance of the A and B rows (the first and the last of
     # each base point's D + 2): zero, or rounding, and no index is defined.
     ends = np.r_[y[::len(names) + 2], y[len(names) + 1::len(names) + 2]]
@@ -178,6 +178,11 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=Non
         frame = pd.DataFrame({"parameter": names, "S1": math.nan, "S1_conf": math.nan,
                               "ST": math.nan, "ST_conf": math.nan, "note": f"undefined: {why}"})
         return SobolIndices(frame, output=output, conf_level=conf_level, n_evaluations=len(y))
+    # SALib's normalisation (y - mean) / std squares y: scaled by a power of 2 (exact, and the
+    # normalised values are the same bits) where the squares would overflow or underflow
+    exponent = np.frexp(np.max(np.abs(y)))[1]
+    if abs(exponent) > 500:
+        y = np.ldexp(y, -exponent)
     # SALib seeds its bootstrap only for a truthy seed ("if seed:"): seed 0 would draw from
     # numpy's global state. A Generator is truthy and default_rng passes it through.
     rng = None if seed is None else np.random.default_rng(seed)
@@ -237,7 +242,7 @@ def _check_samples(n, what):
 
 
 def _check_bootstrap(n, num_resamples):
-    _validate.check_size("the bootstrap of the Sobol' intervals", float(n) * num_resamples,
+    _validate.check_size("the bootstrap of the Sobol' intervals", n * num_resamples,
                          _BOOTSTRAP_BYTES, hint="fewer num_resamples or base points",
                          items="resampled points")
 
@@ -334,7 +339,7 @@ def sobol_indices(vehicle, distributions, n, seed=0, conf_level=None, output="cr
                          f"{', '.join(outputs)}, got {_validate.show(output)}"
                          f"{_validate.suggest(str(output), outputs)}")
     d = len(checked)
-    _validate.check_size("the Saltelli design and its study", float(n) * (d + 2),
+    _validate.check_size("the Saltelli design and its study", n * (d + 2),
                          _VARIANT_BYTES[0] * d + _VARIANT_BYTES[1], hint="a smaller n",
                          items="variants")
     _check_bootstrap(n, resamples)

@@ -302,11 +302,15 @@ class StabilityStudy:
         # could have been refused before the first computation.
         if n_speeds is not None:
             n_speeds = _validate.count(n_speeds, "n_speeds", minimum=2)
-        self.speeds = _grid(speed_grid(n=n_speeds) if speeds is None else speeds, "speeds",
-                            positive=True)
         self.conicities = _grid(conicity_grid() if conicities is None else conicities,
                                 "conicities", positive=False)
-        check_map_size(linear_model(self.vehicle), len(self.conicities), len(self.speeds))
+        model = linear_model(self.vehicle)
+        if speeds is None:  # the map's size before its speed grid is made
+            check_map_size(model, len(self.conicities), defaults["study.n_speeds"]
+                           if n_speeds is None else n_speeds)
+        self.speeds = _grid(speed_grid(n=n_speeds) if speeds is None else speeds, "speeds",
+                            positive=True)
+        check_map_size(model, len(self.conicities), len(self.speeds))
         self.bode_speeds = _tuple_of_speeds(bode_speeds, "bode_speeds")
         self.time_speeds = _tuple_of_speeds(time_speeds, "time_speeds")
         self.mode_speeds = _tuple_of_speeds(mode_speeds, "mode_speeds")

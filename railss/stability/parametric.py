@@ -216,9 +216,10 @@ def check_map_size(model, n_values, n_speeds):
     value's).
     """
     a0 = model.state_matrices[0]
-    points = float(n_values) * float(n_speeds)
-    batch = max(BATCH, float(n_speeds)) * (3 * a0.nbytes + 16 * a0.shape[0])
-    need = 3 * 8 * points + 2 * a0.nbytes * float(n_values) + batch
+    # in integers: the counts may be beyond a float (n_speeds = 10**400)
+    points, n_values = int(n_values) * int(n_speeds), int(n_values)
+    batch = min(points, max(BATCH, int(n_speeds))) * (3 * a0.nbytes + 16 * a0.shape[0])
+    need = 3 * 8 * points + 2 * a0.nbytes * n_values + batch
     _validate.check_size("the stability map", points, need / points if points else 0.0,
                          hint="fewer speeds or values", items="grid points")
 
@@ -413,6 +414,9 @@ def sensitivity_parameters(vehicle, parameters=None):
     values = vehicle.parameters()
     if parameters is None:
         return [p for p, value in values.items() if value != 0 and math.isfinite(value)]
+    if not isinstance(parameters, (str, list, tuple)):
+        raise ValueError(f"parameters must be a parameter name or a sequence of names, got "
+                         f"{_validate.show(parameters)}")
     names = list(parameter_names(parameters))
     zero = [p for p in names if values[p] == 0 or not math.isfinite(values[p])]
     if zero:
