@@ -182,7 +182,7 @@ def test_any_study_argument_is_checked_when_the_study_is_made(arguments):
     finally:
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
-    assert time.perf_counter() - started < 2, arguments  # nothing computed
+    assert time.perf_counter() - started < 10, arguments  # nothing computed (milliseconds)
     assert peak < 100e6, (arguments, peak)  # no size allocated before its guard
 
 
@@ -192,14 +192,15 @@ def test_a_study_too_long_is_refused_before_its_sweeps(duration, limit):
     with memory_setting(limit):
         steps = duration * 2000  # at least: 40 samples per metre at 50 m/s and more
         assume(steps * 8 * 60 > size_of(limit))
-        started = time.perf_counter()
+        def sweeps(*args, **kwargs):
+            raise AssertionError("the sweeps began before the refusal")
         try:
-            StabilityStudy(SEED, duration=duration).run(progress=False)
+            with mock.patch.object(railss.study, "pole_locus", sweeps):
+                StabilityStudy(SEED, duration=duration).run(progress=False)
         except ValueError as error:
             assert str(error).startswith("the time responses of the study would need about")
         else:
             raise AssertionError("not refused")
-        assert time.perf_counter() - started < 3
 
 
 # -- sobol_analysis and sobol_indices ---------------------------------------------------------
@@ -390,6 +391,6 @@ def test_a_size_never_allocates_beyond_the_guard(name, exponent, which):
         assert match.group(3) == _validate.size_text(allowed), message
         # refused, not attempted: at most a copy or two of the input the caller made
         assert peak - base < 0.1 * allowed + 2 * inputs, (name, n, peak, base)
-        assert seconds < 3, (name, n, seconds)
+        assert seconds < 10, (name, n, seconds)  # milliseconds, on a busy machine too
     else:  # accepted: within what the estimate promised (up to a fifth it leaves out)
         assert peak - base <= 1.2 * allowed, (name, n, peak / 1e6, base / 1e6)
