@@ -15,27 +15,17 @@ Run: ``python scripts/bench_nonlinear.py``. Each time is the best of several run
 baseline runs in the same process, so the ratio holds on a loaded machine too.
 """
 
-import time
 
 import control
 import numpy as np
 
 import railss
+from bench_response import best_time  # scripts/ is on the path of a script run
 
 VEHICLE, V, DURATION, DT = "seed", 50.0, 10.0, 0.005
 SETTINGS = dict(friction=0.3, flange_clearance=0.0091, flange_stiffness=1.46e7,
                 creep_law="johnson-vermeulen")
 START = {"y_w1": 0.005}
-
-
-def best_time(function, repeat):
-    """Smallest wall time of ``repeat`` calls [s], and the last result."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        times.append(time.perf_counter() - start)
-    return min(times), result
 
 
 def wheelsets(states, labels):

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import railss
-from fuzz_test import NOT_FINITE, digest, no_nan_in_outputs, run_main, user_workspace
+from fuzz_test import answered_or_refused
 
 WHEELSET = railss.load_vehicle("seed").replace(layout="wheelset")
 
@@ -121,19 +121,4 @@ def ramp_commands(draw):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(argv=ramp_commands())
 def test_any_ramp_down_command_is_answered_or_refused_in_one_line(argv):
-    with user_workspace() as folder:
-        protected = digest(folder)
-        code, out, err = run_main(argv)
-        assert code in (0, 1, 2), (argv, code, err)
-        assert "Traceback" not in err and "internal error" not in err, (argv, err)
-        if code == 1:
-            lines = [line for line in err.splitlines() if ": warning: " not in line]
-            assert len(lines) == 1 and ": error: " in lines[0], (argv, err)
-        after = digest(folder)
-        for name, value in protected.items():
-            if code != 0 or name not in argv:
-                assert after.get(name) == value, (argv, name)
-        no_nan_in_outputs(folder, protected)
-        assert not NOT_FINITE.search(out.lower()), (argv, out)
-        if code != 0:
-            assert set(after) == set(protected), (argv, set(after) - set(protected))
+    answered_or_refused(argv)  # --json's null is strict JSON: no bare NaN either way

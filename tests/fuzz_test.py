@@ -215,9 +215,9 @@ def no_nan_in_outputs(folder, protected):
         assert not empty.any(), path
 
 
-@settings(suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(argv=command_lines())
-def test_any_command_line_is_answered_or_refused_in_one_line(argv):
+def answered_or_refused(argv):
+    """The command line's promises (module notes), in a workspace with the user's files; the
+    other fuzz files (tests/fuzz_*_test.py) check their commands with it too."""
     with user_workspace() as folder:
         protected = digest(folder)
         code, out, err = run_main(argv)
@@ -236,6 +236,12 @@ def test_any_command_line_is_answered_or_refused_in_one_line(argv):
         if code != 0:  # a failure writes nothing: no output, no temporary left
             assert set(after) == set(protected), (argv, set(after) - set(protected))
             assert [p.name for p in folder.iterdir() if p.name.startswith(".")] == []
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(argv=command_lines())
+def test_any_command_line_is_answered_or_refused_in_one_line(argv):
+    answered_or_refused(argv)
 
 
 @settings(suppress_health_check=[HealthCheck.too_slow])

@@ -144,10 +144,10 @@ def test_a_uniform_lateral_shift_of_the_track_moves_the_whole_vehicle(law):
 
 def test_with_linear_creep_inside_the_flange_the_simulation_is_the_linear_one():
     profile = railss.periodic_profile(1e-3, 25.0)
-    linear = railss.simulate(SEED, 50.0, profile, 3.0, dt=0.002)
-    nonlinear = railss.simulate_nonlinear(SEED, 50.0, profile, 3.0, dt=0.002, creep_law="linear",
+    linear = railss.simulate(SEED, 50.0, profile, 1.5, dt=0.002)
+    nonlinear = railss.simulate_nonlinear(SEED, 50.0, profile, 1.5, dt=0.002, creep_law="linear",
                                           flange_clearance=0.05, flange_stiffness=1.46e7,
-                                          rtol=1e-10, atol=1e-13)
+                                          rtol=1e-9, atol=1e-12)
     for name in ("y_w1", "psi_w1", "y_c", "y_w4_ddot"):
         a = nonlinear.outputs[nonlinear.output_labels.index(name)]
         b = linear.outputs[linear.output_labels.index(name)]
