@@ -321,6 +321,8 @@ def _add_conicity(commands):
 
 def _cmd_study(args):
     from .study_file import load_study_spec, study_report
+    if not args.out:  # "" would be the working directory: say it, as single outputs do
+        raise ValueError("--out: '' names no directory; give a study directory such as study")
     spec = load_study_spec(args.spec)
     client = None
     if args.scheduler:

@@ -8,7 +8,6 @@ distributions by the inverse transform of points in the unit cube (scipy.stats.q
 and Latin hypercube points, SALib for Saltelli's scheme of the Sobol' indices).
 """
 
-import itertools
 import math
 
 import numpy as np
@@ -52,6 +51,27 @@ def parameter_columns(columns):
     return names
 
 
+def grid_values(grid):
+    """The checked values of a full-factorial grid: ``{parameter: 1-D float array}``, each
+    non-empty, finite real numbers (never bools or strings); nothing of the grid is built."""
+    grid = dict(grid)
+    if not grid:
+        raise ValueError("a grid needs at least one parameter")
+    values = {}
+    for name, items in grid.items():
+        items = np.atleast_1d(_validate.array(items, f"grid values of {name}"))
+        if items.ndim != 1 or not items.size:
+            raise ValueError(f"grid values of {name} must be a non-empty list of numbers")
+        values[str(name)] = items
+    return values
+
+
+def check_design_size(n_rows, n_parameters, what="the design", hint="fewer points"):
+    """Refuse, before building it, a design of ``n_rows`` rows that would pass the memory
+    limit (:func:`railss._validate.check_size`): the points, their transform and the frame."""
+    _validate.check_size(what, n_rows, 3 * 8 * n_parameters, hint=hint, items="rows")
+
+
 def factorial_design(grid):
     """The full-factorial design: every combination of the given values.
 
@@ -72,16 +92,12 @@ def factorial_design(grid):
     >>> railss.factorial_design({"gamma": [0.1, 0.2], "c_sy": [1e4, 2e4, 3e4]}).shape
     (6, 2)
     """
-    grid = dict(grid)
-    if not grid:
-        raise ValueError("a grid needs at least one parameter")
-    values = {}
-    for name, items in grid.items():
-        items = np.atleast_1d(_validate.array(items, f"grid values of {name}"))
-        if items.ndim != 1 or not items.size:
-            raise ValueError(f"grid values of {name} must be a non-empty list of numbers")
-        values[name] = items
-    rows = list(itertools.product(*values.values()))
+    values = grid_values(grid)
+    check_design_size(math.prod(v.size for v in values.values()), len(values),
+                      "the full-factorial design", "fewer values")
+    # the first parameter slowest: numpy's "ij" order of the combinations
+    mesh = np.meshgrid(*values.values(), indexing="ij")
+    rows = np.stack([m.ravel() for m in mesh], axis=1)
     return pd.DataFrame(rows, columns=list(values), dtype=float)
 
 
@@ -195,17 +211,25 @@ def sample_design(distributions, n, method="sobol", seed=0):
     checked = distributions_of(distributions)
     n, d = _validate.count(n, "n", minimum=1), len(checked)
     seed = _validate.seed(seed)
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}: one of {', '.join(METHODS)}"
+                         + _validate.suggest(str(method), METHODS))
+    check_design_size(design_rows(method, n, d), d, f"the {method} design", "a smaller n")
     if method == "sobol":
         unit = qmc.Sobol(d, scramble=True, seed=seed).random(n)
     elif method == "lhs":
         unit = qmc.LatinHypercube(d, seed=seed).random(n)
     elif method == "random":
         unit = np.random.default_rng(seed).random((n, d))
-    elif method == "saltelli":
+    else:  # saltelli
         from SALib.sample import sobol as salib_sobol
 
         unit = salib_sobol.sample(unit_problem(checked), n, calc_second_order=False,
                                   seed=seed)
-    else:
-        raise ValueError(f"unknown method {method!r}: one of {', '.join(METHODS)}")
     return from_unit(distributions, unit)
+
+
+def design_rows(method, n, d):
+    """Rows of a :func:`sample_design` of ``n`` points of ``d`` parameters: ``n (d + 2)``
+    for Saltelli's, else ``n``."""
+    return n * (d + 2) if method == "saltelli" else n

@@ -6,8 +6,8 @@ directory), and writes the table (CSV and Parquet), the Sobol' indices, the figu
 short HTML summary rendered from a jinja2 template (``templates/study.html``).
 """
 
+import contextlib
 import dataclasses
-import json
 import math
 import tomllib
 import warnings
@@ -15,14 +15,16 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from . import _files, _validate
 from .config import defaults
-from .designs import METHODS, distributions_of, factorial_design, sample_design
+from .designs import (METHODS, check_design_size, design_rows, distributions_of,
+                      factorial_design, grid_values, parameter_columns, sample_design)
 from .sobol import sobol_analysis
 from .stability import critical_speed
-from .variants import parameter_study
+from .track import track_psd
+from .variants import (check_options, check_study_directory, check_study_size,
+                       parameter_study, study_lock)
 from .vehicle_file import load_vehicle
 
 __all__ = ["StudySpec", "load_study_spec", "study_report"]
@@ -88,17 +90,38 @@ def _unknown(keys, valid, where):
     for key in keys:
         if key not in valid:
             hint = _validate.suggest(key, valid)
-            raise ValueError(f"{where}: unknown key {key!r}{hint} (keys: "
-                             f"{', '.join(valid)})")
+            raise ValueError(f"{where}unknown key {key!r}{hint} (keys: {', '.join(valid)})")
+
+
+@contextlib.contextmanager
+def _naming(source):
+    """A refusal of the checks inside names the study file first (``FILE: ...``)."""
+    try:
+        yield
+    except ValueError as error:  # VehicleError too: its own type, the file in front
+        text = str(error)
+        if text.startswith(source):
+            raise
+        raise type(error)(f"{source}: {text}") from None
+
+
+def _table_of(key):
+    return "outputs" if key in _OUTPUTS else "critical_speed"
 
 
 def load_study_spec(path):
     """Read and check a study file (docs/study.md, "Study files").
 
+    Every setting is checked here, before anything is computed, and a refusal names the
+    file and the key: unknown keys (with the closest valid one), values of the wrong type
+    (a bool or a string where a number belongs), settings :func:`railss.parameter_study`
+    would refuse, and a design too large for the memory limit.
+
     Parameters
     ----------
     path : path-like
-        The TOML file. A ``vehicle`` given as a file path is relative to the study file.
+        The TOML file (UTF-8, a byte-order mark allowed). A ``vehicle`` given as a file path
+        is relative to the study file.
 
     Returns
     -------
@@ -107,23 +130,31 @@ def load_study_spec(path):
     Raises
     ------
     ValueError
-        Unreadable TOML, an unknown key (with the closest valid one), a missing or
-        inconsistent entry, a bad distribution; VehicleError for the vehicle.
+        Unreadable TOML, an unknown key, a missing, mistyped or inconsistent entry, a bad
+        distribution, a design too large; VehicleError for the vehicle or a parameter name.
     """
     path = Path(path)
     source = str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    with _naming(source):
+        return _load(path, source)
+
+
+def _load(path, source):
+    try:  # editors may prepend a byte-order mark: read as vehicle files are
+        data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise ValueError(f"{source}: not valid TOML: {error}") from None
-    _unknown(data, _TOP, source)
+        raise ValueError(f"not valid TOML: {error}") from None
+    _unknown(data, _TOP, "")
     for table in ("distributions", "grid", "critical_speed", "outputs"):
         if not isinstance(data.get(table, {}), dict):
-            raise ValueError(f"{source}: [{table}] must be a table")
-    _unknown(data.get("critical_speed", {}), _CRITICAL, f"{source} [critical_speed]")
-    _unknown(data.get("outputs", {}), _OUTPUTS, f"{source} [outputs]")
+            raise ValueError(f"[{table}] must be a table")
+    _unknown(data.get("critical_speed", {}), _CRITICAL, "[critical_speed] ")
+    _unknown(data.get("outputs", {}), _OUTPUTS, "[outputs] ")
+    for key in ("vehicle", "design"):
+        if key in data and not isinstance(data[key], str):
+            raise ValueError(f"{key} must be a string, got {_validate.show(data[key])}")
 
-    vehicle = str(data.get("vehicle", "seed"))
+    vehicle = data.get("vehicle", "seed")
     beside = path.parent / vehicle
     if vehicle.endswith(".toml") or beside.is_file():
         vehicle = beside
@@ -131,45 +162,72 @@ def load_study_spec(path):
 
     distributions, grid = data.get("distributions"), data.get("grid")
     if (distributions is None) == (grid is None):
-        raise ValueError(f"{source}: give either [distributions] (a sampled design) or [grid] "
-                         f"(a full-factorial design)")
+        raise ValueError("give either [distributions] (a sampled design) or [grid] "
+                         "(a full-factorial design)")
     design = data.get("design", "saltelli" if distributions is not None else "factorial")
     samples = data.get("samples")
     if grid is not None:
         if design != "factorial":
-            raise ValueError(f"{source}: a [grid] is a full-factorial design: drop design = "
+            raise ValueError(f"a [grid] is a full-factorial design: drop design = "
                              f"{design!r} or give [distributions]")
         if samples is not None:
-            raise ValueError(f"{source}: a [grid] is a full-factorial design, its size is that "
-                             f"of the grid: drop samples = {samples!r}")
+            raise ValueError(f"a [grid] is a full-factorial design, its size is that "
+                             f"of the grid: drop samples = {_validate.show(samples)}")
+        for name, values in grid.items():
+            if not isinstance(values, (str, list)):
+                raise ValueError(f"[grid] {name} must be a list of numbers or "
+                                 f"{_validate.RANGE_SYNTAX}, got {_validate.show(values)}")
         # a parameter's values: a list, or the command line's range "START:STOP:N"
-        grid = {name: _validate.value_range(values, f"{source} [grid] {name}").tolist()
+        grid = {name: _validate.value_range(values, f"[grid] {name}").tolist()
                 if isinstance(values, str) else values for name, values in grid.items()}
-        factorial_design(grid)
+        checked = grid_values(grid)  # not the grid itself: its size is checked first
+        n_variants, parameters = math.prod(v.size for v in checked.values()), list(checked)
+        grid = {name: v.tolist() for name, v in checked.items()}
+        hint = "fewer [grid] values"
     else:
         if design not in METHODS:
-            raise ValueError(f"{source}: design {design!r} is not one of {', '.join(METHODS)}"
+            raise ValueError(f"design {design!r} is not one of {', '.join(METHODS)}"
                              + _validate.suggest(str(design), METHODS))
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise ValueError(f"{source}: samples must be a positive integer (the number of "
-                             f"points; for 'saltelli' the base count N), got {samples!r}")
-        distributions = {name: tuple(spec) if isinstance(spec, list) else spec
-                         for name, spec in distributions.items()}
+            raise ValueError(f"samples must be a positive integer (the number of points; for "
+                             f"'saltelli' the base count N), got {_validate.show(samples)}")
+        for name, spec in distributions.items():
+            if not isinstance(spec, list):
+                raise ValueError(f"[distributions] {name} must be a list such as "
+                                 f"[\"uniform\", low, high], got {_validate.show(spec)}")
+        distributions = {name: tuple(spec) for name, spec in distributions.items()}
         distributions_of(distributions)
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise ValueError(f"{source}: seed must be an integer, got {seed!r}")
-    outputs = data.get("outputs", {})
+        parameters = list(distributions)
+        n_variants = design_rows(design, samples, len(parameters))
+        hint = "fewer samples"
+    parameter_columns(parameters)  # an unknown name, with the closest ones
+    seed = _validate.seed(data.get("seed", 0))
+    chunk_size = data.get("chunk_size")
+    if chunk_size is not None:
+        chunk_size = _validate.count(chunk_size, "chunk_size")
+    settings, outputs = data.get("critical_speed", {}), data.get("outputs", {})
+    track = outputs.get("track", defaults["study.track"])
+    if not isinstance(track, str):
+        raise ValueError(f"[outputs] track must be a track class name such as 'fra5', got "
+                         f"{_validate.show(track)}")
+    try:
+        track_psd(track)
+    except ValueError as error:
+        raise ValueError(f"[outputs] track: {error}") from None
     ride_speeds = outputs.get("ride_speeds", [])
     if not isinstance(ride_speeds, list):
-        raise ValueError(f"{source}: [outputs] ride_speeds must be a list of speeds [m/s]")
+        raise ValueError(f"[outputs] ride_speeds must be a list of speeds [m/s], got "
+                         f"{_validate.show(ride_speeds)}")
+    name = lambda key: f"[{_table_of(key)}] {key}"  # noqa: E731
+    options, ride_speeds, _ = check_options(vehicle, **settings, ride_speeds=ride_speeds,
+                                            track=track, name=name)
+    check_study_size(vehicle, n_variants, len(parameters), options, ride_speeds,
+                     what="the study", hint=hint, name=name)
+    check_design_size(n_variants, len(parameters), hint=hint)
     return StudySpec(vehicle=vehicle, design=design, samples=samples if grid is None else None,
-                     seed=seed, distributions=distributions, grid=grid,
-                     chunk_size=data.get("chunk_size"),
-                     options=dict(data.get("critical_speed", {})),
-                     ride_speeds=tuple(ride_speeds),
-                     track=str(outputs.get("track", defaults["study.track"])),
-                     source=source)
+                     seed=seed, distributions=distributions, grid=grid, chunk_size=chunk_size,
+                     options={key: options[key] for key in settings}, ride_speeds=ride_speeds,
+                     track=track, source=source)
 
 
 def _influential(table, parameters, indices):
@@ -230,16 +288,25 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
     pathlib.Path
         ``out/summary.html``.
     """
+    if not isinstance(spec, StudySpec):
+        spec = load_study_spec(spec)
+    # the caller's option: --resume on the command line, else resume=True
+    how = "run the same command with --resume" if command is not None else "give resume=True"
+    check_study_directory(out, resume, how)  # before the design and its notes; touches nothing
+    out = Path(out)
+    nominal = critical_speed(spec.vehicle, **spec.options)  # the base vehicle, for the page
+    with study_lock(out):  # the whole run: its table and figures are one run's too
+        check_study_directory(out, resume, how)  # again: no other run can change it now
+        return _report(spec, out, executor, workers, resume, progress, command, nominal)
+
+
+def _report(spec, out, executor, workers, resume, progress, command, nominal):
     import jinja2
     import matplotlib.pyplot as plt
 
     from .variants_plot import (critical_speed_histogram_plot, critical_speed_scatter_plot,
                                 sobol_indices_plot)
 
-    if not isinstance(spec, StudySpec):
-        spec = load_study_spec(spec)
-    out = Path(out)
-    _check_directory(out, resume, command)  # before the design and its notes
     design = _design(spec)
     study = parameter_study(spec.vehicle, design, executor, workers=workers,
                             chunk_size=spec.chunk_size, out=out, resume=resume,
@@ -277,7 +344,6 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
                      lambda p, f=figure: f.savefig(p, dpi=120, bbox_inches="tight"))
         plt.close(figure)
 
-    nominal = critical_speed(spec.vehicle, **spec.options)
     environment = jinja2.Environment(autoescape=True, undefined=jinja2.StrictUndefined)
     template = environment.from_string(
         (resources.files("railss") / "templates" / "study.html").read_text(encoding="utf-8"))
@@ -297,26 +363,6 @@ def study_report(spec, out, executor=None, workers=None, resume=False, progress=
                if (out / f).is_file()])
     return _files.write_with(out / "summary.html",
                         lambda p: Path(p).write_text(page, encoding="utf-8"))
-
-
-def _check_directory(out, resume, command):
-    """Refuse a directory that holds a study already (without ``resume``) or something else,
-    naming the option of the caller: ``--resume`` on the command line, else ``resume=True``."""
-    manifest = out / "study.json"
-    if manifest.is_file() and not resume:
-        try:
-            total = json.loads(manifest.read_text()).get("n_variants")
-            done = sum(len(pd.read_parquet(p)) for p in (out / "chunks").glob("chunk-*.parquet"))
-        except (OSError, ValueError):
-            total = done = "?"
-        how = ("run the same command with --resume" if command is not None
-               else "give resume=True")
-        raise FileExistsError(f"{out} holds a parameter study already ({done} of {total} "
-                              f"variants done): to continue it, {how}; or choose another "
-                              f"directory")
-    if not manifest.is_file() and out.is_dir() and any(out.iterdir()):
-        raise FileExistsError(f"{out} is not empty and holds no parameter study: nothing is "
-                              f"written over it; choose another directory")
 
 
 def _design(spec):

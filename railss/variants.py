@@ -12,13 +12,19 @@ a study chooses the critical-speed method, and :func:`local_pool`, the local exe
 """
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
+import hashlib
 import json
 import math
 import multiprocessing
+import os
+import queue
 import shutil
 import signal
 import sys
+import threading
+import time
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -30,13 +36,16 @@ from ._progress import progress_bar
 from ._results import ResultTable
 from .config import defaults
 from .designs import factorial_design, parameter_columns
+from .model import linear_model
 from .response import ride_index
 from .stability import critical_speed
 from .track import track_psd
+from .vehicle import PARAMETER_UNITS
 from .vehicle_file import load_vehicle, vehicle_from_dict
 
 __all__ = ["RESULT_COLUMNS", "ParameterStudy", "parameter_study", "variant_critical_speed",
-           "local_pool"]
+           "local_pool", "check_options", "check_study_size", "check_study_directory",
+           "study_lock"]
 
 #: The result columns of every variant; ``ride_index_<speed>`` columns follow, then ``error``.
 RESULT_COLUMNS = ("critical_speed", "frequency", "wavelength", "mode", "status")
@@ -45,8 +54,12 @@ RESULT_COLUMNS = ("critical_speed", "frequency", "wavelength", "mode", "status")
 CHUNK = 200
 #: Times a chunk is tried, and times the local process pool is rebuilt, before a study stops.
 ATTEMPTS = 3
-#: Format of a study directory's manifest.
-FORMAT = 1
+#: Format of a study directory: 2 adds the study's identity (``study_id``, a hash of its
+#: samples and settings) to ``study.json`` and to every chunk file.
+FORMAT = 2
+#: The keys of ``study.json``.
+MANIFEST_KEYS = ("format", "vehicle", "columns", "options", "ride_speeds", "track",
+                 "n_variants", "chunk_size", "study_id")
 
 _TEXT = ("mode", "status", "error")
 
@@ -185,6 +198,23 @@ def _typed(frame):
                          for c in frame.columns})
 
 
+@contextlib.contextmanager
+def _interrupt_blocked():
+    """SIGINT blocked in this thread for the block: a worker process started inside inherits
+    the mask, so the Ctrl-C that a terminal sends to the whole process group cannot stop it
+    with a traceback of its own while it starts (its initializer then ignores SIGINT). A
+    Ctrl-C meanwhile still reaches the study: another thread takes it, or it waits until the
+    block ends. (multiprocessing starts its resource tracker the same way.)"""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
 def _ignore_interrupt():
     # Ctrl-C reaches the whole process group: the study (not each worker) handles it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -209,74 +239,312 @@ def _workers_of(executor, workers):
 
 
 # -- the study directory ----------------------------------------------------------------------
+def _busy(path, pid):
+    return BlockingIOError(f"another railss study is writing {path} (pid {pid}): wait for it "
+                           f"to finish, or choose another directory")
+
+
+def _holder(lock):
+    """The process id written in a lock file held by another process ("unknown" if it has
+    not written it yet: it does so right after taking the lock)."""
+    for _ in range(50):
+        with contextlib.suppress(OSError, ValueError):
+            return int(lock.read_text(encoding="ascii").strip())
+        time.sleep(0.01)
+    return "unknown"
+
+
+def _acquire(path):
+    """Take the lock file of the study directory ``path``: an open descriptor, or
+    BlockingIOError naming the process that holds it."""
+    lock = path / _files.LOCK
+    for _ in range(20):
+        if _files.fcntl is None:  # pragma: no cover - not POSIX: the file, its pid, staleness
+            try:
+                fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                pid = _holder(lock)
+                if pid == "unknown" or _files._pid_alive(pid):
+                    raise _busy(path, pid) from None
+                lock.unlink(missing_ok=True)  # its writer died: stale
+                continue
+        else:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                _files.fcntl.flock(fd, _files.fcntl.LOCK_EX | _files.fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                raise _busy(path, _holder(lock)) from None
+            try:  # the holder before us may have removed the file as we opened it
+                current = os.stat(lock).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                current = False
+            if not current:
+                os.close(fd)
+                continue
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode("ascii"))
+        return fd
+    raise _busy(path, "unknown")  # pragma: no cover - 20 removals in a row
+
+
+#: The study directories this process holds: ``{real path: [thread id, depth]}`` (a study
+#: file's run holds its directory and calls parameter_study, which takes it again).
+_HELD = {}
+_HELD_GUARD = threading.Lock()
+
+
+@contextlib.contextmanager
+def study_lock(path):
+    """Hold the study directory ``path`` (made if missing) for the ``with`` block.
+
+    Two writers of one directory would mix their chunks: the second is refused at once with
+    BlockingIOError ("another railss study is writing ``path`` (pid N)"). The lock is a file
+    ``.railss-lock`` in the directory, locked (``flock``) while held, so the lock of a
+    process that died is free again; it is removed when released, and a directory this
+    made is removed too if nothing else is in it. The same thread may take it again inside
+    the block (a study file's run holds it across :func:`parameter_study`).
+    """
+    path = Path(path)
+    key, me = os.path.realpath(path), threading.get_ident()
+    with _HELD_GUARD:
+        held = _HELD.get(key)
+        if held is not None and held[0] != me:
+            raise _busy(path, os.getpid())
+        if held is not None:
+            held[1] += 1
+    if held is not None:
+        try:
+            yield path
+        finally:
+            with _HELD_GUARD:
+                held[1] -= 1
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir()
+        made = True
+    except FileExistsError:
+        if not path.is_dir():
+            raise FileExistsError(f"{path} is a file, not a study directory: choose a "
+                                  f"directory") from None
+        made = False
+    try:
+        fd = _acquire(path)
+    except BaseException:
+        if made:
+            with contextlib.suppress(OSError):
+                path.rmdir()
+        raise
+    with _HELD_GUARD:
+        _HELD[key] = [me, 1]
+    try:
+        yield path
+    finally:
+        with _HELD_GUARD:
+            del _HELD[key]
+        (path / _files.LOCK).unlink(missing_ok=True)  # while still holding it
+        os.close(fd)
+        if made:
+            with contextlib.suppress(OSError):
+                path.rmdir()  # only if empty: nothing was written in it
+
+
+_ADVICE = "it is no study this railss can resume: choose another directory"
+
+
+def _load_manifest(path):
+    """The JSON object of ``path/study.json``, or ValueError naming the file and what is
+    wrong (not text, not JSON, not an object)."""
+    manifest = path / "study.json"
+    try:
+        data = json.loads(manifest.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ValueError(f"{manifest}: not a railss study manifest (not UTF-8 text); "
+                         f"{_ADVICE}") from None
+    except ValueError as error:
+        raise ValueError(f"{manifest}: not a railss study manifest (not valid JSON: {error}); "
+                         f"{_ADVICE}") from None
+    if not isinstance(data, dict):
+        kind = {list: "an array", str: "a string", bool: "a boolean", type(None): "null"}.get(
+            type(data), "a number")
+        raise ValueError(f"{manifest}: not a railss study manifest (JSON {kind}, not an object "
+                         f"of {', '.join(MANIFEST_KEYS)}); {_ADVICE}")
+    return data
+
+
+def _read_manifest(path):
+    """The checked ``study.json`` of the study directory ``path``, or ValueError naming the
+    file and what is wrong with it."""
+    manifest = path / "study.json"
+    data = _load_manifest(path)
+    if "format" in data and data["format"] != FORMAT:
+        raise ValueError(f"{manifest}: a study of format {_validate.show(data.get('format'))}; "
+                         f"this railss resumes format {FORMAT} only: start the study in "
+                         f"another directory")
+    missing = [k for k in MANIFEST_KEYS if k not in data]
+    if missing:
+        raise ValueError(f"{manifest}: not a railss study manifest (no {', '.join(missing)}); "
+                         f"{_ADVICE}")
+    for key in ("n_variants", "chunk_size"):
+        value = data[key]
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{manifest}: {key} must be an integer >= 1, got "
+                             f"{_validate.show(value)}; {_ADVICE}")
+    return data
+
+
+def _rows_done(path):
+    """Variants in the readable chunk files of the study directory ``path``."""
+    import pyarrow.parquet as pq
+
+    done = 0
+    for chunk in (path / "chunks").glob("chunk-*.parquet"):
+        with contextlib.suppress(OSError, ValueError):
+            done += pq.ParquetFile(chunk).metadata.num_rows
+    return done
+
+
+def _foreign(path):
+    """Whether ``path`` holds entries but no study (the lock file of a study aside)."""
+    return path.is_dir() and any(entry.name != _files.LOCK for entry in path.iterdir())
+
+
+def check_study_directory(out, resume=False, how="give resume=True"):
+    """Check, before any computing, that ``out`` can take a study: returns its manifest
+    (``study.json``, when ``resume`` continues it) or None (a new or empty directory).
+
+    Refused: a directory holding a study when ``resume`` is False (``how`` says how to
+    continue it, e.g. "run the same command with --resume"), one holding anything else, a
+    file, an unreadable ``study.json`` or a missing ``samples.parquet`` (each message names
+    the file and what is wrong).
+    """
+    path = Path(out)
+    if not os.fspath(out):
+        raise ValueError("out: '' names no study directory; give a directory name")
+    if path.exists() and not path.is_dir():
+        raise FileExistsError(f"{path} is a file, not a study directory: choose a directory")
+    manifest = path / "study.json"
+    if not (manifest.exists() or manifest.is_symlink()):
+        if _foreign(path):
+            raise FileExistsError(f"{path} is not empty and holds no parameter study: nothing "
+                                  f"is written over it; choose another directory")
+        return None
+    if not resume:
+        try:
+            total = _load_manifest(path).get("n_variants")
+        except (OSError, ValueError) as error:
+            raise FileExistsError(f"{path} holds a study.json, so nothing is written over it: "
+                                  f"{error}") from None
+        raise FileExistsError(
+            f"{path} holds a parameter study already ({_rows_done(path)} of "
+            f"{'?' if total is None else _validate.show(total)} variants "
+            f"done): to continue it, {how}; or choose another directory")
+    stored = _read_manifest(path)
+    if not (path / "samples.parquet").is_file():
+        raise ValueError(f"{path / 'samples.parquet'} is missing: the study in {path} cannot "
+                         f"be resumed without its samples; start it in another directory")
+    return stored
+
+
+def _study_id(manifest, samples):
+    """What identifies a study's results: a hash of its settings and of its samples (values
+    and index), stored in ``study.json`` and in every chunk file."""
+    digest = hashlib.sha256(json.dumps({k: v for k, v in manifest.items()
+                                        if k not in ("chunk_size", "study_id")},
+                                       sort_keys=True).encode("utf-8"))
+    digest.update(np.ascontiguousarray(samples.to_numpy(dtype="float64")).tobytes())
+    index = samples.index
+    digest.update(repr(index).encode("utf-8") if isinstance(index, pd.RangeIndex)
+                  else "\0".join(map(repr, index)).encode("utf-8"))
+    return digest.hexdigest()
+
+
 class _Store:
     """A study directory: ``study.json`` (what is computed), ``samples.parquet`` and one
-    ``chunks/chunk-NNNNNN.parquet`` per finished chunk, each written atomically."""
+    ``chunks/chunk-NNNNNN.parquet`` per finished chunk, each written atomically, each chunk
+    stamped with the study's identity and its rows. Made under :func:`study_lock`."""
 
     def __init__(self, path, manifest, samples, resume):
         self.path = Path(path)
         self.chunks = self.path / "chunks"
-        self.fresh = self.made = False
-        manifest_path = self.path / "study.json"
-        if manifest_path.is_file():
-            stored = json.loads(manifest_path.read_text())
-            if not resume:
-                done = sum(len(pd.read_parquet(p)) for p in self.chunks.glob("chunk-*.parquet"))
-                raise FileExistsError(
-                    f"{self.path} holds a parameter study already ({done} of "
-                    f"{stored.get('n_variants')} variants done): resume it (resume=True; "
-                    f"railss study --resume), or choose another directory")
+        self.study_id = manifest["study_id"]
+        self.fresh = self.saved = False
+        stored = check_study_directory(self.path, resume)
+        if stored is not None:
             self._check(stored, manifest, samples)
             self.chunk_size = stored["chunk_size"]
             _files.clean_stale(self.chunks / "*")  # from a process killed mid-write
             return
-        if self.path.exists() and any(self.path.iterdir()):
-            raise FileExistsError(f"{self.path} is not empty and holds no parameter study: "
-                                  f"nothing is written over it; choose another directory")
-        self.made = not self.path.exists()
         self.fresh = True
         self.chunks.mkdir(parents=True, exist_ok=True)
         self.chunk_size = manifest["chunk_size"]
         _files.write_with(self.path / "samples.parquet", samples.to_parquet)
-        _files.write_with(manifest_path, lambda p: Path(p).write_text(json.dumps(manifest, indent=1)))
+        _files.write_text(self.path / "study.json", json.dumps(manifest, indent=1))
 
     def _check(self, stored, manifest, samples):
         fresh = json.loads(json.dumps(manifest))
-        changed = [k for k in fresh if k != "chunk_size" and stored.get(k) != fresh[k]]
+        changed = [k for k in fresh if k not in ("chunk_size", "study_id")
+                   and stored.get(k) != fresh[k]]
         if changed:
             raise ValueError(f"{self.path} holds a different study (its {', '.join(changed)} "
                              f"differ): resume it with the same vehicle, design and options, "
                              f"or choose another directory")
-        before = pd.read_parquet(self.path / "samples.parquet")
+        try:
+            before = pd.read_parquet(self.path / "samples.parquet")
+        except (OSError, ValueError) as error:
+            raise ValueError(f"{self.path / 'samples.parquet'}: unreadable ({error}); the "
+                             f"study cannot be resumed: start it in another directory") from None
         if not (list(before.columns) == list(samples.columns) and before.index.equals(
                 samples.index) and np.array_equal(before.to_numpy(), samples.to_numpy(),
                                                   equal_nan=True)):
             raise ValueError(f"{self.path} holds a study of different samples: resume it with "
                              f"the same design (the same seed), or choose another directory")
+        if stored["study_id"] != self.study_id:
+            raise ValueError(f"{self.path / 'study.json'}: its study_id is not that of its "
+                             f"samples and settings (the file was edited or copied): start "
+                             f"the study in another directory")
 
     def _file(self, index):
         return self.chunks / f"chunk-{index:06d}.parquet"
 
-    def load(self, index, rows):
-        """The stored results of chunk ``index`` if complete (``rows`` long), else None."""
+    def load(self, index, start, rows):
+        """The stored results of chunk ``index`` (rows ``start`` on, ``rows`` of them) if
+        complete, else None; a chunk of another study is refused (ValueError)."""
+        import pyarrow.parquet as pq
+
         path = self._file(index)
         if not path.is_file():
             return None
         try:
-            frame = pd.read_parquet(path)
+            table = pq.read_table(path)
+            stamp = json.loads((table.schema.metadata or {}).get(b"railss", b"null"))
         except (OSError, ValueError):  # unreadable: computed again and written over
             return None
-        return _typed(frame) if len(frame) == rows else None
+        if stamp != {"study_id": self.study_id, "start": start, "rows": rows}:
+            raise ValueError(f"{path} holds results of another study than {self.path} (other "
+                             f"samples or settings, or other rows: written by another "
+                             f"process or copied in): nothing is read from it; remove it to "
+                             f"compute its chunk again, or start the study in another "
+                             f"directory")
+        return _typed(table.to_pandas())
 
     def save(self, index, frame):
-        _files.write_with(self._file(index), frame.to_parquet)
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pandas(frame)
+        stamp = json.dumps({"study_id": self.study_id, "start": int(frame.index[0]),
+                            "rows": len(frame)}).encode("utf-8")
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                               b"railss": stamp})
+        _files.write_with(self._file(index), lambda p: pq.write_table(table, p))
+        self.saved = True
 
     def discard(self):
-        """Remove a study directory this call began (an empty one given stays, emptied)."""
+        """Remove what this call wrote in a new study directory (:func:`study_lock` then
+        removes the directory if it made it)."""
         if not self.fresh:
-            return
-        if self.made:
-            shutil.rmtree(self.path, ignore_errors=True)
             return
         shutil.rmtree(self.chunks, ignore_errors=True)
         for name in ("samples.parquet", "study.json"):
@@ -290,6 +558,11 @@ def _execute(tasks, executor, workers, done, progress):
     A chunk whose task fails is submitted again (at most :data:`ATTEMPTS` times); when a
     worker of the local pool dies the pool is rebuilt and the unfinished chunks resubmitted;
     dask re-runs the tasks of a worker that died by itself, and retries failed ones.
+
+    Each future puts itself on a queue when it ends, and this waits on the queue alone: a
+    Ctrl-C then lands outside the futures' locks (``concurrent.futures.wait`` takes the lock
+    of every pending future in a Python loop, and one left taken by the interrupt hangs the
+    pool's thread for good).
     """
     own = executor is None
     if own:
@@ -300,66 +573,87 @@ def _execute(tasks, executor, workers, done, progress):
         pool = executor
     pending, attempts, rebuilds = {}, dict.fromkeys(tasks, 0), 0
     processes = {}  # of a process pool: a worker's exit code says why it broke
+    ended = queue.SimpleQueue()
 
     def submit(index):
         function, args, _ = tasks[index]
         attempts[index] += 1
-        pending[pool.submit(function, *args)] = index
+        try:
+            with _interrupt_blocked() if own else contextlib.nullcontext():
+                future = pool.submit(function, *args)  # starts a worker, the first times
+        except RuntimeError as error:  # e.g. "cannot schedule new futures after shutdown"
+            if own:
+                raise
+            raise ValueError(f"executor: the {type(executor).__name__} takes no tasks: "
+                             f"{error}") from None
+        pending[future] = index
+        future.add_done_callback(ended.put)
         processes.update(getattr(pool, "_processes", None) or {})  # no public API
 
     try:
         for index in tasks:
             submit(index)
         while pending:
-            finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
-            lost = []
-            for future in finished:
-                index = pending.pop(future)
-                try:
-                    result = future.result()
-                except cf.BrokenExecutor:
-                    lost.append(index)  # a worker died: not necessarily this chunk's fault
-                    continue
-                except Exception as error:
-                    if attempts[index] >= ATTEMPTS:
-                        raise RuntimeError(f"chunk {index} failed {attempts[index]} times; the "
-                                           f"finished chunks are kept: {error}") from error
-                    submit(index)
-                    continue
-                done(index, result)
-                progress(tasks[index][2])
-            if lost:
+            future = ended.get()
+            index = pending.pop(future, None)
+            if index is None:  # of a pool given up: its chunk was submitted again
+                continue
+            try:
+                result = future.result()
+            except cf.BrokenExecutor:  # a worker died: not necessarily this chunk's fault
                 if _rerun_exit(processes.values()):
-                    raise _ScriptRerun(RERUN_MESSAGE)
+                    raise _ScriptRerun(RERUN_MESSAGE) from None
                 if not own or rebuilds >= ATTEMPTS:
                     raise RuntimeError("the executor broke (a worker died); the finished chunks "
-                                       "are kept: resume the study")
+                                       "are kept: resume the study") from None
                 rebuilds += 1
                 _stop(pool)
                 pool = local_pool(workers)
                 processes.clear()
-                again = sorted(lost + list(pending.values()))
+                again = sorted([index, *pending.values()])
                 pending.clear()
                 for index in again:
                     attempts[index] -= 1  # a rebuild is not counted against the chunk
                     submit(index)
+                continue
+            except Exception as error:
+                if attempts[index] >= ATTEMPTS:
+                    raise RuntimeError(f"chunk {index} failed {attempts[index]} times; the "
+                                       f"finished chunks are kept: {error}") from error
+                submit(index)
+                continue
+            done(index, result)
+            progress(tasks[index][2])
     except BaseException:
-        for future in pending:
-            future.cancel()
         if own:
-            _stop(pool)
+            _stop(pool)  # cancels what has not started: no future is cancelled twice
+        else:
+            for future in pending:
+                future.cancel()
         raise
     if own:
         pool.shutdown()
 
 
 def _stop(pool):
-    """Stop a local pool now, its running chunks too (Ctrl-C should not wait for them)."""
-    processes = list(getattr(pool, "_processes", {}).values())  # no public API before 3.14
+    """Stop a local pool now, its running chunks too (Ctrl-C should not wait for them).
+
+    Only the pool's own thread cancels its futures (``cancel_futures``): a future cancelled
+    from here as well could be one it then marks broken when its worker is terminated, and
+    it would die on ``InvalidStateError: CANCELLED`` with a traceback after the study's own
+    message. The thread is waited for, so nothing of the pool prints after this returns.
+    """
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API
+    thread = getattr(pool, "_executor_manager_thread", None)  # nor here
     pool.shutdown(wait=False, cancel_futures=True)
     for process in processes:
         if process.is_alive():
             process.terminate()
+    # the terminated workers end the thread at once; a second Ctrl-C does not cut this short
+    deadline = time.monotonic() + 10.0
+    while thread is not None and thread.is_alive() and time.monotonic() < deadline:
+        with contextlib.suppress(KeyboardInterrupt):
+            thread.join(0.05)
 
 
 def _check_samples(samples):
@@ -371,15 +665,115 @@ def _check_samples(samples):
         raise TypeError(f"samples must be a DataFrame (one row per variant) or a mapping of "
                         f"values (a full-factorial grid), got {type(samples).__name__}")
     frame.columns = [str(c) for c in frame.columns]
-    parameter_columns(frame.columns)
+    names = parameter_columns(frame.columns)
     if not len(frame):
         raise ValueError("samples has no rows: nothing to study")
     for column in frame.columns:
-        try:
-            frame[column] = frame[column].astype("float64")
-        except (TypeError, ValueError):
-            raise ValueError(f"samples column {column!r} is not numeric") from None
+        frame[column] = _column(frame[column], column, PARAMETER_UNITS[names[column][0]])
     return frame
+
+
+def _column(series, column, unit):
+    """A design column as floats: real numbers, or NaN (that variant is invalid, its row
+    says so); a bool or a string (even "0.1") is refused, naming the column and the row."""
+    extension = isinstance(series.dtype, pd.api.extensions.ExtensionDtype)
+    if extension and pd.api.types.is_numeric_dtype(series.dtype) and not (
+            pd.api.types.is_bool_dtype(series.dtype)):
+        values = series.to_numpy("float64", na_value=np.nan)  # pandas' Int64, Float64
+    else:
+        values = series.to_numpy()
+    name = f"samples column {column!r}"
+    try:
+        return _validate.array(values, name, unit, finite=False)
+    except ValueError:
+        for label, item in zip(series.index, values):  # the first value that is no number
+            try:
+                _validate.number(item, name, unit, finite=False)
+            except ValueError:
+                raise ValueError(f"{name} must hold real numbers [{unit}], got "
+                                 f"{_validate.show(item)} in row {label!r}") from None
+        raise
+
+
+def check_options(vehicle, *, v_min=None, v_max=None, tol=None, n_grid=None, ride_speeds=(),
+                  track=None, name=str):
+    """The checked settings of a study: ``(options, ride_speeds, track)``.
+
+    ``options`` are those of :func:`variant_critical_speed` (``v_min``, ``v_max``, ``tol``,
+    ``n_grid``, defaults filled in as :func:`parameter_study` documents), ``ride_speeds`` a
+    tuple of speeds inside :data:`railss._validate.SPEED_RANGE` (the ride index's), ``track``
+    the class of the ride index (None without ride speeds). ``name(key)`` is how a message
+    names a setting (a study file names its file and table). Nothing is computed.
+    """
+    v_min = _validate.speed(defaults["critical_speed.v_min"] if v_min is None else v_min,
+                            name("v_min"))
+    v_max = _validate.speed(defaults["critical_speed.v_max"] if v_max is None else v_max,
+                            name("v_max"))
+    if not v_min < v_max:
+        raise ValueError(f"need {name('v_min')} < v_max [m/s], got v_min={v_min:g}, "
+                         f"v_max={v_max:g}")
+    tol = _validate.number(defaults["critical_speed.tol"] if tol is None else tol, name("tol"),
+                           "m/s", positive=True)
+    n_grid = _validate.count(defaults["parameter_study.n_grid"] if n_grid is None else n_grid,
+                             name("n_grid"), minimum=2)
+    try:
+        empty = len(ride_speeds) == 0
+    except TypeError:  # one speed
+        empty = False
+    # the ride index's own range, refused here rather than in every row
+    speeds = () if empty else tuple(
+        float(v) for v in _validate.speeds(ride_speeds, name("ride_speeds")).ravel())
+    if len(set(map(_ride_column, speeds))) != len(speeds):
+        raise ValueError(f"{name('ride_speeds')} repeat: {', '.join(f'{v:g}' for v in speeds)}"
+                         f" [m/s]")
+    if speeds:
+        track = defaults["study.track"] if track is None else track
+        try:
+            track_psd(track)  # an unknown class fails here, not in every variant
+        except ValueError as error:
+            raise ValueError(f"{name('track')}: {error}") from None
+        if vehicle.layout != "vehicle":
+            raise ValueError(f"{name('ride_speeds')}: the ride index needs a carbody: layout "
+                             f"{vehicle.layout!r} has none (give no ride speeds, or use layout "
+                             f"'vehicle')")
+    else:
+        track = None
+    options = dict(v_min=float(v_min), v_max=float(v_max), tol=float(tol), n_grid=n_grid)
+    return options, speeds, track
+
+
+def check_study_size(vehicle, n_variants, n_parameters, options, ride_speeds,
+                     what="the study", hint="fewer variants (or the study in parts)", name=str):
+    """Refuse, before anything is computed, a study whose table or whose critical-speed grid
+    of one variant would pass the memory limit (:func:`railss._validate.check_size`).
+
+    The grid of ``options["n_grid"]`` speeds takes the state matrices ``A(v)`` at every speed
+    at once (as :meth:`railss.model.LinearModel.state_matrix` counts them); the table takes
+    each variant's samples and numbers twice (the chunks, then the merged table) and its
+    three text columns. ``hint`` says how to have fewer variants, ``name(key)`` names
+    ``n_grid`` (as in :func:`check_options`).
+    """
+    a0 = linear_model(vehicle).state_matrices[0]
+    _validate.check_size(f"the critical-speed grid of each variant of {what}",
+                         options["n_grid"], 3 * a0.nbytes + 8, hint=f"a smaller {name('n_grid')}",
+                         items="grid speeds")
+    per_variant = 2 * 8 * (n_parameters + len(RESULT_COLUMNS) + len(ride_speeds)) + 3 * 64
+    _validate.check_size(f"the table of {what}", n_variants, per_variant, hint=hint,
+                         items="variants")
+
+
+def _check_executor(executor):
+    """Refuse an executor that cannot take tasks before anything is written."""
+    if executor is None:
+        return
+    if _is_dask_client(executor):
+        status = str(getattr(executor, "status", "running"))
+        if status != "running":
+            raise ValueError(f"executor: the dask Client is {status}, not running: connect a "
+                             f"new Client (or give none: local processes)")
+    elif not callable(getattr(executor, "submit", None)):
+        raise TypeError(f"executor must be a concurrent.futures.Executor or a "
+                        f"dask.distributed.Client, got {type(executor).__name__}")
 
 
 def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size=None,
@@ -464,47 +858,53 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     """
     if _rerun_by_a_worker():  # quietly: the study that started this worker says what to do
         raise SystemExit(RERUN_EXIT)
+    # every argument checked before anything is computed or written (issue 17 item 13)
+    if not isinstance(resume, (bool, np.bool_)):
+        raise ValueError(f"resume must be True or False, got {_validate.show(resume)}")
     if resume and out is None:
         raise ValueError("resume needs the study directory: give out=")
+    if out is not None and not os.fspath(out):
+        raise ValueError("out: '' names no study directory; give a directory name")
     vehicle = load_vehicle(vehicle)
     samples = _check_samples(samples)
-    ride_speeds = tuple(float(v) for v in np.atleast_1d(np.asarray(ride_speeds, dtype=float)))
-    if not all(math.isfinite(v) and v > 0 for v in ride_speeds):
-        raise ValueError(f"ride speeds must be finite and > 0 [m/s], got {ride_speeds}")
-    if len(set(map(_ride_column, ride_speeds))) != len(ride_speeds):
-        raise ValueError(f"ride speeds repeat: {ride_speeds}")
-    if ride_speeds:
-        track = defaults["study.track"] if track is None else track
-        track_psd(track)  # an unknown class fails here, not in every variant
-        if vehicle.layout != "vehicle":
-            raise ValueError(f"the ride index needs a carbody: layout {vehicle.layout!r} has "
-                             f"none (give no ride speeds, or use layout 'vehicle')")
-    v_min, v_max = _validate.speed_range(
-        defaults["critical_speed.v_min"] if v_min is None else v_min,
-        defaults["critical_speed.v_max"] if v_max is None else v_max)
-    tol = _validate.number(defaults["critical_speed.tol"] if tol is None else tol, "tol", "m/s",
-                           positive=True)
-    n_grid = _validate.count(defaults["parameter_study.n_grid"] if n_grid is None else n_grid,
-                             "n_grid", minimum=2)
-    options = dict(v_min=float(v_min), v_max=float(v_max), tol=float(tol), n_grid=n_grid)
-    variant_critical_speed(vehicle, options)  # bad options fail here, not in every variant
+    options, ride_speeds, track = check_options(vehicle, v_min=v_min, v_max=v_max, tol=tol,
+                                                n_grid=n_grid, ride_speeds=ride_speeds,
+                                                track=track)
+    check_study_size(vehicle, len(samples), samples.shape[1], options, ride_speeds)
+    _check_executor(executor)
     workers = _dense.cores() if workers is None else _validate.count(workers, "workers")
     n = len(samples)
     if chunk_size is None:
         chunk_size = min(CHUNK, max(1, -(-n // (4 * _workers_of(executor, workers)))))
     chunk_size = _validate.count(chunk_size, "chunk_size")
+    variant_critical_speed(vehicle, options)  # what no check foresaw fails here, not in each row
     data, columns = vehicle.to_dict(), list(samples.columns)
     manifest = dict(format=FORMAT, vehicle=data, columns=columns, options=options,
-                    ride_speeds=list(ride_speeds), track=str(track) if ride_speeds else None,
+                    ride_speeds=list(ride_speeds), track=None if track is None else str(track),
                     n_variants=n, chunk_size=int(chunk_size))
-    store = None if out is None else _Store(out, manifest, samples, resume)
-    size = int(chunk_size) if store is None else store.chunk_size
+    manifest["study_id"] = _study_id(manifest, samples)
+    with contextlib.nullcontext() if out is None else study_lock(out):
+        # one writer at a time: two would mix their chunks (issue 17 item 2)
+        store = None if out is None else _Store(out, manifest, samples, resume)
+        try:
+            return _run(vehicle, samples, executor, workers, progress, store, options,
+                        ride_speeds, track, int(chunk_size) if store is None else
+                        store.chunk_size)
+        except Exception:
+            if store is not None and not store.saved:
+                store.discard()  # nothing was computed: nothing is left behind
+            raise
 
-    values = samples.to_numpy()
+
+def _run(vehicle, samples, executor, workers, progress, store, options, ride_speeds, track,
+         size):
+    """The study of ``samples`` in chunks of ``size``: stored chunks read, the rest run."""
+    data, columns = vehicle.to_dict(), list(samples.columns)
+    values, n = samples.to_numpy(), len(samples)
     results, tasks = {}, {}
     for index, start in enumerate(range(0, n, size)):
         block = values[start:start + size]
-        stored = None if store is None else store.load(index, len(block))
+        stored = None if store is None else store.load(index, start, len(block))
         if stored is not None:
             results[index] = stored
         else:
@@ -523,8 +923,6 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
             try:
                 _execute(tasks, executor, workers, done, bar.update)
             except _ScriptRerun as error:
-                if store is not None:
-                    store.discard()  # nothing was computed: nothing is left behind
                 raise RuntimeError(str(error)) from None
     frame = pd.concat([results[i] for i in sorted(results)])
     frame.index = samples.index
