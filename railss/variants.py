@@ -424,6 +424,9 @@ def check_study_directory(out, resume=False, how="give resume=True"):
         raise ValueError("out: '' names no study directory; give a directory name")
     if path.exists() and not path.is_dir():
         raise FileExistsError(f"{path} is a file, not a study directory: choose a directory")
+    lock = path / _files.LOCK
+    if os.path.realpath(path) not in _HELD and _files._locked(lock):
+        raise _busy(path, _holder(lock))  # its files are half written: say who writes them
     manifest = path / "study.json"
     if not (manifest.exists() or manifest.is_symlink()):
         if _foreign(path):
@@ -806,13 +809,16 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         Variants per task (default: :data:`CHUNK`, fewer for small studies so that every
         worker has chunks). A resumed study keeps the chunk size it was started with.
     out : path-like, optional
-        Study directory: every finished chunk is written there as it completes. It must be
-        new or empty, or hold this same study and ``resume`` be True.
+        Study directory: every finished chunk is written there as it completes, stamped with
+        the study's identity (a hash of its samples and settings, also in ``study.json``).
+        It must be new or empty, or hold this same study and ``resume`` be True; one study
+        writes it at a time (:func:`study_lock`).
     resume : bool
         Continue the study in ``out``: only the chunks not there are computed.
     ride_speeds : sequence of float
-        Speeds of Sperling's ride index [m/s], each > 0 (default: none; each costs about ten
-        critical speeds).
+        Speeds of Sperling's ride index [m/s], each inside
+        :data:`railss._validate.SPEED_RANGE` as :func:`railss.ride_index` takes them
+        (default: none; each costs about ten critical speeds).
     track : str, optional
         Track PSD class of the ride index (:func:`railss.track_psd`; default
         ``railss.defaults["study.track"]``, "fra5").
@@ -843,8 +849,13 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         An unknown parameter column (with the closest names).
     FileExistsError
         ``out`` holds something else, or this study and ``resume`` is False.
+    BlockingIOError
+        Another study is writing ``out`` now (the message names its process).
     ValueError
-        Bad options, or ``resume`` on a directory of a different study.
+        Bad options, a bool or a string in ``samples``, a study too large for the memory
+        limit, a closed executor (all before anything is computed); ``resume`` on a
+        directory of a different study, or one whose ``study.json``, ``samples.parquet`` or
+        chunks are not this study's (the message names the file).
     RuntimeError
         A chunk failed :data:`ATTEMPTS` times or the executor broke; the finished chunks are
         kept in ``out``, so the study resumes.
@@ -877,6 +888,8 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     if chunk_size is None:
         chunk_size = min(CHUNK, max(1, -(-n // (4 * _workers_of(executor, workers)))))
     chunk_size = _validate.count(chunk_size, "chunk_size")
+    if out is not None:
+        check_study_directory(out, resume)  # before the lock: a user's folder stays untouched
     variant_critical_speed(vehicle, options)  # what no check foresaw fails here, not in each row
     data, columns = vehicle.to_dict(), list(samples.columns)
     manifest = dict(format=FORMAT, vehicle=data, columns=columns, options=options,

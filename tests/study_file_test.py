@@ -1,5 +1,6 @@
 """Study files and ``railss study``: the files written, errors in one line, Ctrl-C and resume."""
 
+import dataclasses
 import os
 import signal
 import subprocess
@@ -12,6 +13,7 @@ import pandas as pd
 import pytest
 
 import railss
+from railss import _files
 from railss.cli import main
 from railss.study_file import load_study_spec, study_report
 
@@ -115,6 +117,101 @@ def test_bad_study_files_fail_in_one_line(tmp_path, capsys, text, message):
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()  # nothing started
+
+
+_GRID = "[grid]\ngamma = [0.1, 0.2]\n"
+_SAMPLED = "samples = 4\n[distributions]\ngamma = ['uniform', 0.1, 0.2]\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    # issue 17 item 13: found before computing, not after the whole study
+    (_GRID + "[critical_speed]\nv_max = '150'\n",
+     "[critical_speed] v_max must be a number [m/s], got '150'"),
+    (_GRID + "[critical_speed]\ntol = true\n",
+     "[critical_speed] tol must be a positive, finite number [m/s], got True"),
+    (_GRID + "[critical_speed]\nv_min = 100.0\nv_max = 50.0\n",
+     "need [critical_speed] v_min < v_max [m/s], got v_min=100, v_max=50"),
+    (_GRID + "[outputs]\ntrack = 'fra9'\n", "[outputs] track: unknown track PSD 'fra9'"),
+    (_GRID + "[outputs]\ntrack = 5\n", "[outputs] track must be a track class name"),
+    # item 16: the ride index's range, at once
+    (_GRID + "[outputs]\nride_speeds = [5000.0]\n",
+     "[outputs] ride_speeds must be 0.01 to 1000 m/s"),
+    # item 21: each names the file and the key
+    (_GRID + "[outputs]\nride_speeds = ['fast']\n",
+     "[outputs] ride_speeds must be a number [m/s], got ['fast']"),
+    ("chunk_size = 'big'\n" + _GRID, "chunk_size must be an integer >= 1, got 'big'"),
+    ("seed = -1\n" + _SAMPLED, "seed must be an integer >= 0, got -1"),
+    ("seed = 1.5\n" + _SAMPLED, "seed must be an integer >= 0, a numpy.random.Generator"),
+    ("vehicle = 3\n" + _GRID, "vehicle must be a string, got 3"),
+    ("vehicle = 'sed'\n" + _GRID, "unknown vehicle preset 'sed'; did you mean 'seed'"),
+    ("design = 'sobl'\n" + _SAMPLED, "design 'sobl' is not one of"),
+    ("[grid]\ngamma = 0.1\n", "[grid] gamma must be a list of numbers or START:STOP:N, got 0.1"),
+    ("samples = 4\n[distributions]\ngamma = 'uniform'\n",
+     "[distributions] gamma must be a list such as"),
+    # item 11: bools and numeric strings are no numbers
+    ("[grid]\ngamma = [true, false]\n",
+     "grid values of gamma must be finite real numbers, got [True, False]"),
+    ("[grid]\ngamma = ['0.1']\n", "grid values of gamma must be finite real numbers"),
+    ("samples = 4\n[distributions]\ngamma = ['uniform', true, 0.2]\n",
+     "distribution of gamma: parameters must be numbers"),
+    ("samples = true\n[distributions]\ngamma = ['uniform', 0.1, 0.2]\n",
+     "samples must be a positive integer"),
+    # item 9: the estimate and the limit, before anything is drawn
+    ("samples = 1000000000000\n[distributions]\ngamma = ['uniform', 0.1, 0.2]\n",
+     "the table of the study would need about 864 TB (for 3e+12 variants), more than the "
+     "limit of 2 GB; fewer samples"),
+    (_GRID + "[critical_speed]\nn_grid = 10000000000\n",
+     "(for 1e+10 grid speeds), more than the limit of 2 GB; a smaller [critical_speed] n_grid"),
+    ("[grid]\ngamma = '0.1:0.3:100000'\nc_sy = '1e4:2e4:100000'\n",
+     "(for 1e+10 variants), more than the limit of 2 GB; fewer [grid] values"),
+])
+def test_every_setting_of_a_study_file_is_checked_first_naming_file_and_key(
+        tmp_path, capsys, monkeypatch, text, message):
+    monkeypatch.delenv("RAILSS_MAX_MEMORY", raising=False)
+    spec = _spec(tmp_path, text)
+    started = time.monotonic()
+    assert main(["study", str(spec), "--out", str(tmp_path / "out"), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"railss study: error: {spec}: ") and message in err, err
+    assert err.count("\n") == 1 and time.monotonic() - started < 10
+    assert not (tmp_path / "out").exists()  # nothing computed, nothing written
+
+
+def test_a_study_file_may_start_with_a_byte_order_mark(tmp_path):
+    """Issue 17 item 22: as vehicle files may (an editor's BOM)."""
+    plain = load_study_spec(_spec(tmp_path, SALTELLI))
+    marked = tmp_path / "marked.toml"
+    marked.write_bytes(b"\xef\xbb\xbf" + SALTELLI.encode("utf-8"))
+    assert dataclasses.replace(load_study_spec(marked), source=plain.source) == plain
+
+
+def test_railss_study_refuses_an_empty_out(tmp_path, capsys, monkeypatch):
+    """Issue 17 item 22: '' is no directory (it was the working directory)."""
+    monkeypatch.chdir(tmp_path)
+    spec = _spec(tmp_path, _GRID)
+    assert main(["study", str(spec), "--out", "", "-q"]) == 1
+    assert capsys.readouterr().err == ("railss study: error: --out: '' names no directory; "
+                                       "give a study directory such as study\n")
+    assert os.listdir(tmp_path) == ["spec.toml"]
+    with pytest.raises(ValueError, match="out: '' names no study directory"):
+        study_report(spec, "")
+
+
+def test_railss_study_refuses_a_directory_another_study_writes(tmp_path, capsys):
+    """Issue 17 item 2: the study command holds its directory for the whole run."""
+    import fcntl
+
+    out = tmp_path / "out"
+    out.mkdir()
+    with open(out / _files.LOCK, "w") as holder:
+        fcntl.flock(holder, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        holder.write("4242\n")
+        holder.flush()
+        assert main(["study", str(_spec(tmp_path, _GRID)), "--out", str(out), "-q"]) == 1
+    assert capsys.readouterr().err == (f"railss study: error: another railss study is writing "
+                                       f"{out} (pid 4242): wait for it to finish, or choose "
+                                       f"another directory\n")
+    assert os.listdir(out) == [_files.LOCK]  # the holder's; nothing of this run
 
 
 def test_a_grid_takes_the_command_lines_range(tmp_path):

@@ -3,6 +3,7 @@
 import json
 import multiprocessing
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,7 +16,8 @@ import pandas as pd
 import pytest
 
 import railss
-from railss import variants
+from railss import _files, variants
+from railss.cli import main
 from study_helpers import kill_during_study
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -280,3 +282,313 @@ def test_a_study_script_without_the_main_guard_says_so_and_leaves_nothing(tmp_pa
         code = snippet.split("```", 1)[0]
         if "parameter_study(" in code or "sobol_indices(" in code:
             assert 'if __name__ == "__main__":' in code, code
+
+
+# -- issue 17: one writer per directory, chunks that say whose they are, checks up front ------
+
+def _fake_holder(out, pid="4242"):
+    """Hold ``out``'s lock file as another process would (a separate open file: flock sees
+    two owners even inside one process); returns the open file, to close."""
+    import fcntl
+
+    out.mkdir(parents=True, exist_ok=True)
+    file = open(out / _files.LOCK, "w")
+    fcntl.flock(file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    file.write(f"{pid}\n")
+    file.flush()
+    return file
+
+
+def test_a_study_directory_being_written_is_refused_naming_the_writer(tmp_path, design):
+    """Issue 17 item 2: a second writer gets one line naming the first's process."""
+    out = tmp_path / "study"
+    holder = _fake_holder(out)
+    counting = Counting()
+    with counting, pytest.raises(BlockingIOError) as caught:
+        railss.parameter_study("seed", design.head(4), counting, out=out)
+    assert str(caught.value) == (f"another railss study is writing {out} (pid 4242): wait for "
+                                 f"it to finish, or choose another directory")
+    assert counting.variants == 0 and os.listdir(out) == [_files.LOCK]
+    holder.close()  # the writer ended (or died: flock frees the lock with the process)
+    with ThreadPoolExecutor(1) as pool:
+        table = railss.parameter_study("seed", design.head(4), pool, out=out)
+    assert table.computed == 4 and _files.LOCK not in os.listdir(out)
+
+
+def test_another_thread_of_the_same_process_is_refused_too(tmp_path, design):
+    out = tmp_path / "study"
+    with variants.study_lock(out):
+        with ThreadPoolExecutor(1) as other:
+            error = other.submit(lambda: railss.parameter_study("seed", design.head(2),
+                                                                out=out)).exception()
+    assert isinstance(error, BlockingIOError) and f"(pid {os.getpid()})" in str(error)
+    assert not out.exists()  # the lock made the directory and removed it, empty
+
+
+_WRITER = """
+import os, sys, time
+from concurrent.futures import ThreadPoolExecutor
+import railss
+design = railss.sample_design({{"gamma": ("uniform", 0.05, 0.3)}}, 40, "lhs", seed={seed})
+railss.critical_speed("seed", method="grid")  # warm, then both start at the go signal
+open(sys.argv[3], "w").close()
+while not os.path.exists(sys.argv[2]):
+    time.sleep(0.001)
+with ThreadPoolExecutor(1) as pool:
+    railss.parameter_study("seed", design, pool, out=sys.argv[1], chunk_size=5)
+print("done")
+"""
+
+
+@pytest.mark.slow
+def test_two_processes_started_together_never_mix_their_results(tmp_path):
+    """Issue 17 item 2: two designs written into one directory at once: one study wins, the
+    other is refused, and the directory resumes to the winner's numbers only."""
+    out, go = tmp_path / "study", tmp_path / "go"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    ready = [tmp_path / f"ready{seed}" for seed in (1, 2)]
+    runs = [subprocess.Popen([sys.executable, "-c", _WRITER.format(seed=seed), str(out),
+                              str(go), str(flag)], env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+            for seed, flag in zip((1, 2), ready)]
+    deadline = time.monotonic() + 120
+    while not all(flag.exists() for flag in ready):
+        assert all(run.poll() is None for run in runs) and time.monotonic() < deadline
+        time.sleep(0.01)
+    go.write_text("")
+    results = [(run.returncode, *run.communicate(timeout=120)) for run in runs]
+    results = [(run.returncode, stdout, stderr) for run, (_, stdout, stderr) in
+               zip(runs, results)]
+    won = [k for k, (code, stdout, _) in enumerate(results) if code == 0 and "done" in stdout]
+    assert len(won) == 1, results
+    loser = results[1 - won[0]][2].strip().splitlines()[-1]
+    assert ("another railss study is writing" in loser
+            or "holds a parameter study already" in loser), loser
+    designs = [railss.sample_design({"gamma": ("uniform", 0.05, 0.3)}, 40, "lhs", seed=s)
+               for s in (1, 2)]
+    counting = Counting()
+    with counting:
+        again = railss.parameter_study("seed", designs[won[0]], counting, out=out,
+                                       resume=True)
+    assert counting.variants == 0  # every chunk the winner's, read back
+    pd.testing.assert_frame_equal(again.table, _in_process(designs[won[0]]).table,
+                                  check_exact=True)
+    with pytest.raises(ValueError, match="different samples"):
+        railss.parameter_study("seed", designs[1 - won[0]], out=out, resume=True)
+
+
+def test_a_chunk_of_another_design_is_refused_on_resume(tmp_path, design):
+    """Issue 17 item 2: a chunk file copied from another design's study (or written by
+    another process) is caught by its stamp, not returned as this design's numbers."""
+    ours, theirs = tmp_path / "ours", tmp_path / "theirs"
+    with ThreadPoolExecutor(1) as pool:
+        railss.parameter_study("seed", design.head(10), pool, out=ours, chunk_size=5)
+        railss.parameter_study("seed", design.tail(10).reset_index(drop=True), pool,
+                               out=theirs, chunk_size=5)
+    forged = ours / "chunks" / "chunk-000001.parquet"
+    forged.write_bytes((theirs / "chunks" / "chunk-000001.parquet").read_bytes())
+    counting = Counting()
+    with counting, pytest.raises(ValueError) as caught:
+        railss.parameter_study("seed", design.head(10), counting, out=ours, resume=True)
+    assert str(caught.value).startswith(f"{forged} holds results of another study than {ours}")
+    assert counting.variants == 0
+    # the issue's case: one design's samples and manifest, the other's chunks
+    for name in ("study.json", "samples.parquet"):
+        (ours / name).write_bytes((theirs / name).read_bytes())
+    (ours / "chunks" / "chunk-000001.parquet").unlink()
+    with pytest.raises(ValueError, match="chunk-000000.parquet holds results of another"):
+        railss.parameter_study("seed", design.tail(10).reset_index(drop=True), out=ours,
+                               resume=True)
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory, design):
+    out = tmp_path_factory.mktemp("small") / "study"
+    with ThreadPoolExecutor(1) as pool:
+        railss.parameter_study("seed", design.head(2), pool, out=out)
+    return out
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda d: (d / "study.json").write_text("[]"),
+     "study.json: not a railss study manifest (JSON an array, not an object of format"),
+    (lambda d: (d / "study.json").write_text('{"format": 2, '),
+     "study.json: not a railss study manifest (not valid JSON: Expecting property name"),
+    (lambda d: (d / "study.json").write_bytes(b"\xff\xfe{}"),
+     "study.json: not a railss study manifest (not UTF-8 text)"),
+    (lambda d: (d / "study.json").write_text('{"n_variants": 2}'),
+     "study.json: not a railss study manifest (no format, vehicle, columns"),
+    (lambda d: (d / "study.json").write_text('{"format": 1}'),
+     "study.json: a study of format 1; this railss resumes format 2 only"),
+    (lambda d: (d / "samples.parquet").unlink(),
+     "samples.parquet is missing: the study in"),
+    (lambda d: (d / "samples.parquet").write_text("no parquet"),
+     "samples.parquet: unreadable"),
+])
+def test_a_damaged_study_directory_is_refused_in_one_line_naming_the_file(
+        tmp_path, small_study, design, capsys, damage, message):
+    """Issue 17 items 7 and 21: never AttributeError or a bare library message."""
+    out = tmp_path / "study"
+    shutil.copytree(small_study, out)
+    damage(out)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    counting = Counting()
+    with counting, pytest.raises(ValueError) as caught:
+        railss.parameter_study("seed", design.head(2), counting, out=out, resume=True)
+    assert message in str(caught.value) and str(out) in str(caught.value)
+    assert counting.variants == 0
+    # the command line: one line, exit 1
+    spec = tmp_path / "spec.toml"
+    spec.write_text("[grid]\ngamma = [0.1]\n")
+    assert main(["study", str(spec), "--out", str(out), "--resume", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Error" not in err and str(out) in err, err
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+@pytest.mark.parametrize("column, message", [
+    ([True, False], "samples column 'gamma' must hold real numbers [-], got True in row 0"),
+    (["0.1", "0.2"], "samples column 'gamma' must hold real numbers [-], got '0.1' in row 0"),
+    ([0.1, "x"], "got 'x' in row 1"),
+    (pd.Series([0.1, None], dtype=object), "got None in row 1"),
+    (pd.array([True, False], dtype="boolean"), "got True in row 0"),
+    ([0.1, 1j], "must hold real numbers [-], got np.complex128(0.1+0j) in row 0"),
+])
+def test_bools_and_strings_in_a_design_are_refused_naming_the_column(column, message):
+    """Issue 17 item 11: not 1.0/0.0, not float("0.1")."""
+    counting = Counting()
+    with counting, pytest.raises(ValueError) as caught:
+        railss.parameter_study("seed", pd.DataFrame({"gamma": column}), counting)
+    assert message in str(caught.value) and counting.variants == 0
+    with pytest.raises(ValueError, match="grid values of gamma"):
+        railss.parameter_study("seed", {"gamma": [True, False]}, counting)
+
+
+def test_nullable_numbers_in_a_design_are_numbers():
+    samples = pd.DataFrame({"gamma": pd.array([0.1, None], dtype="Float64")})
+    with ThreadPoolExecutor(1) as pool:
+        table = railss.parameter_study("seed", samples, pool)
+    assert table["status"].tolist() == ["critical", "invalid"]
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(n_grid=10 ** 10), "the critical-speed grid of each variant of the study would need "
+                            "about"),
+    (dict(n_grid=10 ** 12), "(for 1e+12 grid speeds), more than the limit of"),
+    (dict(samples={"gamma": np.linspace(0.1, 0.3, 100_000),
+                   "c_sy": np.linspace(1e4, 2e4, 100_000)}),
+     "the full-factorial design would need about"),
+])
+def test_sizes_beyond_the_memory_limit_are_refused_before_computing(kwargs, message):
+    """Issue 17 item 9: the estimate and the limit, at once, through check_size."""
+    samples = kwargs.pop("samples", {"gamma": [0.1]})
+    counting = Counting()
+    started = time.monotonic()
+    with counting, pytest.raises(ValueError) as caught:
+        railss.parameter_study("seed", samples, counting, **kwargs)
+    assert message in str(caught.value) and "RAILSS_MAX_MEMORY" in str(caught.value)
+    assert counting.variants == 0 and time.monotonic() - started < 5
+
+
+@pytest.mark.parametrize("ride_speeds, message", [
+    ([5000], "ride_speeds must be 0.01 to 1000 m/s"),
+    (5000.0, "ride_speeds must be 0.01 to 1000 m/s"),
+    ([30, -1], "ride_speeds must be finite and > 0"),
+    (["fast"], "ride_speeds must be a number [m/s], got ['fast']"),
+    ([True], "ride_speeds must be a number [m/s], got [True]"),
+    ([30, 30.0], "ride_speeds repeat: 30, 30 [m/s]"),
+])
+def test_ride_speeds_are_refused_at_once_not_in_every_row(tmp_path, ride_speeds, message):
+    """Issue 17 item 16: the ride index's own range, checked before the first variant."""
+    counting = Counting()
+    with counting, pytest.raises(ValueError) as caught:
+        railss.parameter_study("seed", {"gamma": [0.1, 0.2]}, counting,
+                               ride_speeds=ride_speeds, out=tmp_path / "study")
+    assert message in str(caught.value)
+    assert counting.variants == 0 and not (tmp_path / "study").exists()
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(resume="yes"), "resume must be True or False, got 'yes'"),
+    (dict(chunk_size="big"), "chunk_size must be an integer >= 1, got 'big'"),
+    (dict(workers=0), "workers must be an integer >= 1, got 0"),
+    (dict(tol=-1), "tol must be a positive, finite number [m/s], got -1.0"),
+    (dict(v_max="150"), "v_max must be a number [m/s], got '150'"),
+    (dict(n_grid=2.5), "n_grid must be an integer >= 2, got 2.5"),
+    (dict(ride_speeds=[30], track="fra9"), "track: unknown track PSD 'fra9'"),
+    (dict(out=""), "out: '' names no study directory"),
+    (dict(executor=object()), "executor must be a concurrent.futures.Executor"),
+])
+def test_every_keyword_is_checked_before_anything_is_computed(tmp_path, monkeypatch, kwargs,
+                                                              message):
+    """Issue 17 item 13: a bad setting never costs the study first."""
+    monkeypatch.chdir(tmp_path)
+    kwargs.setdefault("out", tmp_path / "study")
+    counting = Counting()
+    with counting, pytest.raises((ValueError, TypeError)) as caught:
+        railss.parameter_study("seed", {"gamma": [0.1, 0.2]}, kwargs.pop("executor", counting),
+                               **kwargs)
+    assert message in str(caught.value)
+    assert counting.variants == 0 and os.listdir(tmp_path) == []
+
+
+def test_an_executor_that_takes_no_tasks_is_one_line_and_leaves_nothing(tmp_path):
+    """Issue 17 item 21: a shut-down executor or a closed dask Client, in railss's words."""
+    pool = ThreadPoolExecutor(1)
+    pool.shutdown()
+    out = tmp_path / "study"
+    with pytest.raises(ValueError, match="executor: the ThreadPoolExecutor takes no tasks: "
+                                         "cannot schedule new futures after shutdown"):
+        railss.parameter_study("seed", {"gamma": [0.1]}, pool, out=out)
+    assert not out.exists()
+    distributed = pytest.importorskip("distributed")
+    client = distributed.Client(processes=False, dashboard_address=None)
+    client.close()
+    with pytest.raises(ValueError, match="executor: the dask Client is closed, not running"):
+        railss.parameter_study("seed", {"gamma": [0.1]}, client, out=out)
+    assert not out.exists()
+
+
+_INTERRUPTED = """
+import railss
+design = railss.sample_design({design!r}, 200, "lhs", seed=4)
+railss.parameter_study("seed", design, workers=2, chunk_size=1, out={out!r})
+"""
+
+
+@pytest.mark.slow
+def test_ctrl_c_of_a_terminal_never_ends_in_a_traceback(tmp_path):
+    """Issue 17 item 8: SIGINT to the whole process group (as a terminal sends Ctrl-C) early
+    in the run, several times: the study's KeyboardInterrupt and nothing else (no traceback
+    of the pool's thread or of a starting worker, no hang)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    (tmp_path / "spec.toml").write_text(
+        "chunk_size = 1\ndesign = 'lhs'\nsamples = 200\n[distributions]\n"
+        "gamma = ['uniform', 0.05, 0.3]\n")
+    for attempt in range(4):
+        out = tmp_path / f"study{attempt}"
+        if attempt % 2:  # the command
+            code = ("import sys\nfrom railss.cli import main\nsys.exit(main(['study', "
+                    f"{str(tmp_path / 'spec.toml')!r}, '--out', {str(out)!r}, '--workers', "
+                    "'2', '-q']))")
+        else:  # a script
+            code = _INTERRUPTED.format(design=DISTRIBUTIONS, out=str(out))
+        process = subprocess.Popen([sys.executable, "-c", code], env=env, text=True,
+                                   stderr=subprocess.PIPE, start_new_session=True)
+        deadline = time.monotonic() + 120
+        while len(list((out / "chunks").glob("chunk-*"))) < 1 + attempt % 3:
+            assert process.poll() is None and time.monotonic() < deadline
+            time.sleep(0.002)
+        os.killpg(process.pid, signal.SIGINT)
+        try:
+            _, err = process.communicate(timeout=60)
+        finally:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+        if attempt % 2:  # the command: its one line, exit 130
+            assert process.returncode == 130 and err.count("\n") == 1, err
+            assert "railss study: interrupted" in err
+        else:  # a script: the study's KeyboardInterrupt (chained, if it landed in a handler)
+            assert err.rstrip().endswith("\nKeyboardInterrupt"), err
+        for other in ("InvalidStateError", "Exception in thread", "spawn_main", "Fatal Python"):
+            assert other not in err, err  # of the pool's thread, of a worker starting
