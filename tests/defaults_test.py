@@ -354,7 +354,6 @@ TO_MOVE = []
 COINCIDENCES = {
     ("damping_plot", "max_damping", "simulate.pole_step"),  # 0.5: a damping ratio, not a step
     ("critical_speed_histogram_plot", "bins", "critical_speed.method"),  # "auto" of numpy
-    ("variants.FORMAT", None, "critical_speed.v_min"),  # 1: the version of a study's files
     ("variants.CHUNK", None, "sobol.num_resamples"),  # 200: variants per chunk of a study
     ("ramp_down", "rate", "critical_speed.v_min"),  # 1 m/s per s, the literal default
     ("stability.RTOL", None, "nonlinear.atol"),  # 1e-8: the eigenvalue test's own tolerance
