@@ -1,0 +1,420 @@
+"""Property-based fuzzing (hypothesis) of parameter studies (issue 17): random study files,
+random ``parameter_study`` designs and settings, random study directories.
+
+Whatever comes in, railss answers or refuses in one line that names the file or the argument:
+never a traceback or an exception of another kind, a refusal before anything is computed or
+written (no variant reaches the executor, no directory appears), a size argument refused
+without allocating (the memory limit's guard, railss._validate.check_size), nothing of the
+user's changed, no chunk of another study read back, no NaN where a number is promised.
+
+The example counts come from the hypothesis profile (tests/conftest.py). The designs that do
+compute are tiny (at most 4 variants, a grid of at most 6 speeds) on one in-process thread.
+"""
+
+import contextlib
+import fcntl
+import hashlib
+import math
+import os
+import shutil
+import tempfile
+import tracemalloc
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import HealthCheck, event, given, settings, strategies as st
+
+import railss
+from railss import _files
+from railss.cli import main
+from railss.designs import METHODS
+from railss.study_file import StudySpec, load_study_spec
+
+#: Exceptions a refusal may raise: ValueError (VehicleError, OutputError), TypeError for a
+#: samples argument of the wrong kind, OSError subclasses for the directory.
+REFUSALS = (ValueError, TypeError, FileExistsError, BlockingIOError)
+#: Memory a refused call may take [bytes] (its inputs aside): far below the limit (2 GB).
+REFUSAL_MEMORY = 50e6
+
+
+class Counting(ThreadPoolExecutor):
+    """An in-process executor that counts the variants it is given."""
+
+    def __init__(self):
+        super().__init__(1)
+        self.variants = 0
+
+    def submit(self, function, *args, **kwargs):
+        self.variants += len(args[3])  # _run_chunk(vehicle, columns, start, values, ...)
+        return super().submit(function, *args, **kwargs)
+
+
+@contextlib.contextmanager
+def default_memory_limit():
+    """The default limit, whatever the environment says (so the sizes below are huge)."""
+    before = os.environ.pop("RAILSS_MAX_MEMORY", None)
+    try:
+        yield
+    finally:
+        if before is not None:
+            os.environ["RAILSS_MAX_MEMORY"] = before
+
+
+def digest(folder):
+    """``{relative path: sha256}`` of every file under ``folder`` (symlinks as their target
+    text), and the folders as None."""
+    found = {}
+    for path in sorted(Path(folder).rglob("*")):
+        name = str(path.relative_to(folder))
+        if path.is_symlink():
+            found[name] = os.readlink(path)
+        elif path.is_dir():
+            found[name] = None
+        else:
+            found[name] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return found
+
+
+def one_line(text):
+    return "\n" not in str(text).strip() and "Traceback" not in str(text)
+
+
+# -- study files ------------------------------------------------------------------------------
+
+toml_junk = st.sampled_from([
+    "true", "false", "0", "-1", "1.5", "1e999", "nan", "inf", "-inf", '"fast"', '"150"', "''",
+    "[]", "[true, false]", '["0.1"]', "{}", "2026-01-01", "1000000000000", "10000000000",
+    "-0.0", "[1, [2]]", '"0.1:0.3:0.05"', '"0.1:0.3:3"', "[5000.0]", "[30.0, 30.0]"])
+top_values = {
+    "vehicle": st.sampled_from(['"seed"', '"seed-printed"', '"sed"', '"coach.toml"', "3",
+                                '"bogie"']),
+    "design": st.sampled_from(['"saltelli"', '"sobol"', '"lhs"', '"random"', '"factorial"',
+                               '"sobl"', "1"]),
+    "samples": st.sampled_from(["1", "2", "4", "0", "-3", "true", "1.5", '"4"',
+                                "1000000000000", "100000000"]),
+    "seed": st.sampled_from(["0", "7", "-1", "1.5", "true", '"x"']),
+    "chunk_size": st.sampled_from(["1", "200", "0", '"big"', "2.0", "true"]),
+    "sampels": st.just("4"),
+}
+grid_values = st.sampled_from(["[0.1, 0.2]", "[0.05]", '"0.1:0.3:3"', '"0.1:0.3:100000"',
+                               "[true, false]", '["0.1"]', "0.1", "[]", "[nan]", "[1e999]",
+                               "[1.0e4, 2.0e4]", '"0.1:0.3:0.05"', '"a:b:c"'])
+distribution_values = st.sampled_from([
+    '["uniform", 0.1, 0.3]', '["normal", 0.2, 0.01, 0.1, 0.3]', '["lognormal", 2.5e4, 0.2]',
+    '["uniform", 0.3, 0.1]', '["gauss", 0.1, 0.2]', '["uniform", true, 0.2]', '"uniform"',
+    '["normal", 0.1, -1.0]', '["uniform", "0.1", 0.2]', "[]", '["uniform", 0.1, 1e999]'])
+grid_keys = st.sampled_from(["gamma", "c_sy", "k_px=k_py", "gama", "k_px=k_px", "m_c"])
+critical_values = {
+    "v_min": st.sampled_from(["1.0", "10", "100.0", "0", '"1"', "true", "-5.0"]),
+    "v_max": st.sampled_from(["150.0", "80", "50.0", '"150"', "5000.0", "nan", "inf"]),
+    "tol": st.sampled_from(["0.001", "0.1", "0", "-1", "true", '"0.1"']),
+    "n_grid": st.sampled_from(["4", "8", "1", "2.5", "10000000000", "1000000000000", "true"]),
+    "vmax": st.just("150.0"),
+}
+output_values = {
+    "ride_speeds": st.sampled_from(["[]", "[30.0]", "[5000.0]", '["fast"]', "[true]", "30.0",
+                                    "[30.0, 30.0]", "[-1.0]", "[nan]"]),
+    "track": st.sampled_from(['"fra5"', '"fra9"', "5", '"erri-low"']),
+    "ride_speed": st.just("[30.0]"),
+}
+
+
+#: Valid files to start from: a grid and a sampled design, both tiny.
+VALID = {
+    "grid": {"": {"vehicle": '"seed"', "chunk_size": "2"},
+             "grid": {"gamma": "[0.1, 0.2]", '"k_px=k_py"': "[1.0e6]"},
+             "critical_speed": {"n_grid": "4", "v_max": "100.0"}},
+    "distributions": {"": {"design": '"lhs"', "samples": "2", "seed": "3"},
+                      "distributions": {"gamma": '["uniform", 0.1, 0.3]',
+                                        "c_sy": '["lognormal", 2.5e4, 0.2]'},
+                      "critical_speed": {"tol": "0.01"},
+                      "outputs": {"ride_speeds": "[30.0]", "track": '"fra5"'}},
+}
+#: What a value of each key may become instead.
+MUTATIONS = {**top_values, **critical_values, **output_values, "gamma": grid_values,
+             '"k_px=k_py"': grid_values, "c_sy": distribution_values}
+
+
+@st.composite
+def study_files(draw):
+    """A valid study file with a few of its values changed (to a mistyped, out of range or
+    huge one), keys added, misspelt or dropped, tables swapped, a line of garbage; in one of
+    several encodings, a byte-order mark included."""
+    kind = draw(st.sampled_from(sorted(VALID)))
+    tables = {name: dict(entries) for name, entries in VALID[kind].items()}
+    for _ in range(draw(st.integers(0, 3))):
+        table = draw(st.sampled_from(sorted(tables)))
+        action = draw(st.sampled_from(["value", "value", "junk", "add", "drop", "swap"]))
+        keys = sorted(tables[table])
+        if action in ("value", "junk") and keys:
+            key = draw(st.sampled_from(keys))
+            choices = MUTATIONS.get(key, toml_junk)
+            tables[table][key] = draw(toml_junk if action == "junk" else choices)
+        elif action == "add":
+            key = draw(st.sampled_from(sorted(MUTATIONS)))
+            tables[table][key] = draw(MUTATIONS[key])
+        elif action == "drop" and keys:
+            del tables[table][draw(st.sampled_from(keys))]
+        elif action == "swap":  # the other kind's design table beside or instead of this one
+            other = "grid" if kind == "distributions" else "distributions"
+            tables[other] = dict(VALID[other][other])
+            if draw(st.booleans()):
+                tables.pop(kind, None)
+    lines = [f"{key} = {value}" for key, value in tables.pop("").items()]
+    for name, entries in tables.items():
+        lines += [f"[{name}]"] + [f"{key} = {value}" for key, value in entries.items()]
+    if draw(st.integers(0, 9)) == 0:
+        lines.insert(draw(st.integers(0, len(lines))), draw(st.text(max_size=10)))
+    text = "\n".join(lines) + "\n"
+    encoding = draw(st.sampled_from(["utf-8", "utf-8", "utf-8", "utf-8-sig", "utf-16", "raw"]))
+    if encoding == "raw":
+        return draw(st.binary(max_size=120))
+    return text.encode(encoding, errors="replace")
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow])
+@given(data=study_files())
+def test_any_study_file_loads_or_is_refused_naming_itself(data):
+    """A study file is a StudySpec or one line naming the file; a refused one starts nothing
+    (``railss study``: exit 1, no directory)."""
+    with tempfile.TemporaryDirectory() as name, default_memory_limit():
+        folder = Path(name)
+        railss.load_vehicle("seed").replace(name="coach").to_toml(folder / "coach.toml")
+        path = folder / "spec.toml"
+        path.write_bytes(data)
+        try:
+            spec = load_study_spec(path)
+        except ValueError as error:  # VehicleError too
+            event("refused")
+            assert str(error).startswith(f"{path}: "), error
+            assert one_line(error) and "np.float64" not in str(error), error
+            out = folder / "out"
+            with contextlib.redirect_stderr(io := _Buffer()):
+                code = main(["study", str(path), "--out", str(out), "-q"])
+            assert code == 1 and io.lines() == 1 and ": error: " in io.text, io.text
+            assert not out.exists()  # refused before anything was computed or written
+            return
+        event("loaded")
+        assert isinstance(spec, StudySpec)
+        assert spec.design in (*METHODS, "factorial")
+        assert spec.samples is None or (isinstance(spec.samples, int) and spec.samples >= 1)
+        assert all(isinstance(v, (int, float)) and math.isfinite(v) and not isinstance(v, bool)
+                   for v in spec.options.values())
+        assert all(math.isfinite(v) and 0 < v <= 1000 for v in spec.ride_speeds)
+        if spec.grid is not None:
+            assert all(isinstance(v, float) and math.isfinite(v)
+                       for values in spec.grid.values() for v in values)
+
+
+class _Buffer:
+    """stderr captured as text."""
+
+    def __init__(self):
+        self.text = ""
+
+    def write(self, text):
+        self.text += text
+
+    def flush(self):
+        pass
+
+    def lines(self):
+        return len([line for line in self.text.splitlines() if ": warning: " not in line])
+
+
+# -- parameter_study's designs and settings ---------------------------------------------------
+
+cells = st.one_of(
+    st.floats(0.02, 0.4), st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
+    st.sampled_from(["0.1", "x", "", None, 1j, 10 ** 400, -1, 0]))
+columns = st.sampled_from(["gamma", "c_sy", "k_px=k_py", "gama", "gamma=gamma"])
+
+
+@st.composite
+def designs(draw):
+    """``(samples, keywords, huge)``: a DataFrame of random cells, or a grid mapping of
+    sizes up to 10^18 combinations; settings good, bad or huge."""
+    huge = draw(st.booleans())
+    if huge:  # the sizes: a grid of many combinations, or a grid of speeds of 10^7 to 10^12
+        if draw(st.booleans()):
+            k = draw(st.integers(10 ** 4, 10 ** 5))  # 10^8 combinations and more
+            samples = {name: np.linspace(0.1, 0.3, k) for name in
+                       draw(st.lists(st.sampled_from(["gamma", "c_sy", "m_c"]), min_size=2,
+                                     max_size=3, unique=True))}
+            keywords = {}
+        else:
+            samples = {"gamma": [0.1, 0.2]}
+            keywords = {"n_grid": draw(st.sampled_from([10 ** 7, 10 ** 9, 10 ** 10, 10 ** 12,
+                                                        1e15]))}
+        return samples, keywords, True
+    names = draw(st.lists(columns, min_size=1, max_size=2, unique=True))
+    rows = draw(st.integers(0, 4) if draw(st.integers(0, 3)) == 0 else st.integers(1, 3))
+    frame = pd.DataFrame({name: pd.Series([draw(cells) for _ in range(rows)], dtype=object)
+                          for name in names})
+    if draw(st.integers(0, 2)):  # numbers as numbers: a design that may compute
+        frame = pd.DataFrame({name: [draw(st.floats(0.02, 0.4)) if name == "gamma" else
+                                     draw(st.floats(1e4, 4e4)) if name == "c_sy" else
+                                     draw(st.floats(5e5, 2e6)) for _ in range(rows)]
+                              for name in names})
+    keywords = {"n_grid": draw(st.sampled_from([2, 4, 6])), "v_max": 100.0,
+                "chunk_size": draw(st.sampled_from([None, 1, 2])),
+                "ride_speeds": draw(st.sampled_from([(), (), [30.0]]))}
+    if draw(st.booleans()):  # one setting bad
+        key, value = draw(st.sampled_from([
+            ("n_grid", 1), ("n_grid", 2.5), ("n_grid", True), ("n_grid", "4"),
+            ("v_max", "150"), ("v_max", 5000.0), ("v_max", float("nan")), ("v_max", 0.5),
+            ("tol", 0.0), ("tol", True), ("ride_speeds", [5000.0]), ("ride_speeds", ["fast"]),
+            ("ride_speeds", [True]), ("ride_speeds", [30.0, 30.0]), ("chunk_size", 0),
+            ("chunk_size", "big"), ("track", "fra9"), ("track", 5), ("resume", "yes"),
+            ("resume", 1), ("workers", 0)]))
+        keywords[key] = value
+        if key == "track":
+            keywords["ride_speeds"] = [30.0]
+    return frame, keywords, False
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow])
+@given(case=designs())
+def test_any_design_is_a_table_or_a_refusal_before_computing(case):
+    samples, keywords, huge = case
+    with tempfile.TemporaryDirectory() as name, default_memory_limit(), Counting() as pool:
+        out = Path(name) / "study"
+        if huge:
+            tracemalloc.start()
+        try:
+            table = railss.parameter_study("seed", samples, pool, out=out, **keywords)
+        except REFUSALS as error:
+            event("refused (huge)" if huge else f"refused: {type(error).__name__}")
+            if huge:
+                peak = tracemalloc.get_traced_memory()[1]
+                assert peak < REFUSAL_MEMORY, peak  # refused by the guard, not by allocating
+            assert one_line(error) and "np.float64" not in str(error), error
+            assert pool.variants == 0, error  # refused before the first variant
+            assert not out.exists(), error  # and before anything was written
+            return
+        finally:
+            if huge:
+                tracemalloc.stop()
+        event("computed")
+        assert not huge
+        assert len(table) == len(samples) == pool.variants
+        frame = table.table
+        assert set(frame["status"]) <= {"critical", "stable", "unstable", "invalid"}
+        critical = frame["status"] == "critical"
+        assert np.all(np.isfinite(frame.loc[critical, ["critical_speed", "frequency",
+                                                       "wavelength"]].to_numpy(float)))
+        assert frame.loc[frame["status"] == "invalid", "error"].notna().all()
+        # what is written is what is returned, and says whose it is
+        assert (out / "study.json").is_file() and _files.LOCK not in os.listdir(out)
+        counting = Counting()
+        with counting:
+            again = railss.parameter_study("seed", samples, counting, out=out, resume=True,
+                                           **{k: v for k, v in keywords.items()
+                                              if k != "resume"})
+        assert counting.variants == 0
+        pd.testing.assert_frame_equal(again.table, table.table, check_exact=True)
+
+
+# -- study directories --------------------------------------------------------------------------
+
+DESIGN = pd.DataFrame({"gamma": [0.1, 0.2, 0.3]})
+OTHER = pd.DataFrame({"gamma": [0.15, 0.25, 0.35]})
+SETTINGS = dict(n_grid=4, v_max=100.0, chunk_size=1)
+
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory):
+    """A finished study of DESIGN and one of OTHER, and DESIGN's table."""
+    root = tmp_path_factory.mktemp("studies")
+    with ThreadPoolExecutor(1) as pool:
+        ours = railss.parameter_study("seed", DESIGN, pool, out=root / "ours", **SETTINGS)
+        railss.parameter_study("seed", OTHER, pool, out=root / "theirs", **SETTINGS)
+    return root, ours.table
+
+
+def _forge(out, root):
+    shutil.copy(root / "theirs" / "chunks" / "chunk-000001.parquet",
+                out / "chunks" / "chunk-000001.parquet")
+
+
+def _mixed(out, root):
+    for name in ("study.json", "samples.parquet"):
+        shutil.copy(root / "theirs" / name, out / name)
+
+
+#: How a directory may be found: name -> what to do to a copy of the finished study (None:
+#: start from nothing).
+STATES = {
+    "new": None, "empty": "mkdir", "foreign": "foreign", "a file": "file",
+    "finished": lambda out, root: None,
+    "chunk deleted": lambda out, root: (out / "chunks" / "chunk-000002.parquet").unlink(),
+    "chunk garbled": lambda out, root: (out / "chunks" / "chunk-000000.parquet").write_text("x"),
+    "chunk forged": _forge, "manifest of another": _mixed,
+    "manifest []": lambda out, root: (out / "study.json").write_text("[]"),
+    "manifest cut": lambda out, root: (out / "study.json").write_text('{"format": 2, '),
+    "manifest {}": lambda out, root: (out / "study.json").write_text("{}"),
+    "manifest binary": lambda out, root: (out / "study.json").write_bytes(b"\x00\xff"),
+    "no samples": lambda out, root: (out / "samples.parquet").unlink(),
+    "samples garbled": lambda out, root: (out / "samples.parquet").write_text("x"),
+    "user file inside": lambda out, root: (out / "notes.txt").write_text("mine"),
+}
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(state=st.sampled_from(sorted(STATES)), resume=st.booleans(),
+       other=st.integers(0, 3), locked=st.integers(0, 5))
+def test_any_study_directory_resumes_its_own_study_or_is_refused(studies, state, resume,
+                                                                  other, locked):
+    """Whatever a directory holds, parameter_study returns the numbers of its own design or
+    refuses in one line; a refusal changes nothing there; a held directory is refused."""
+    root, reference = studies
+    other = other == 0  # now and then the other design
+    design = OTHER if other else DESIGN
+    with tempfile.TemporaryDirectory() as name:
+        out = Path(name) / "study"
+        action = STATES[state]
+        if action == "mkdir":
+            out.mkdir()
+        elif action == "foreign":
+            out.mkdir()
+            (out / "thesis.tex").write_text("precious")
+        elif action == "file":
+            out.write_text("not a directory")
+        elif action is not None:
+            shutil.copytree(root / "ours", out)
+            action(out, root)
+        holder = None
+        if locked == 0 and out.is_dir():  # another process writes it now
+            holder = open(out / _files.LOCK, "w")
+            fcntl.flock(holder, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            holder.write("4242\n")
+            holder.flush()
+        before = digest(Path(name))
+        counting = Counting()
+        try:
+            with counting:
+                table = railss.parameter_study("seed", design, counting, out=out,
+                                               resume=resume, **SETTINGS)
+        except REFUSALS as error:
+            event(f"refused: {state}")
+            assert one_line(error) and str(out) in str(error), (state, error)
+            assert counting.variants == 0, (state, error)
+            assert digest(Path(name)) == before, state  # nothing of it changed
+            if holder is not None:
+                assert "another railss study is writing" in str(error) and "4242" in str(error)
+            return
+        finally:
+            if holder is not None:
+                holder.close()
+        event(f"ran: {state}")
+        assert holder is None, state  # a held directory is never written
+        if not other:  # never the numbers of another design
+            pd.testing.assert_frame_equal(table.table, reference, check_exact=True)
+        after = digest(Path(name))
+        for path, value in before.items():  # what was there stays, bar chunks redone
+            if "chunks/" not in path or state != "chunk garbled":
+                assert after.get(path) == value, (state, path)
+        assert not [p for p in out.rglob("*") if p.name.startswith(".")], state
