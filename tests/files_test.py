@@ -19,25 +19,15 @@ import pytest
 from matplotlib.figure import Figure
 
 import railss
-from railss import _files, conicity_grid, report_html, speed_grid
-from railss.cli import main
+from railss import _files, report_html
 from railss.report_html import MARKER
 from report_helpers import quick_save
+from reliability_test import SMALL, run  # the same small report and command runner
 
 ROOT = os.geteuid() == 0
 #: A sweep the command line takes seconds to compute: the refusals must come before it.
 SWEEP = ["sweep", "--parameter", "gamma", "--values", "0.05:0.3:4"]
 #: A reduced report (reports here are about their files: figures stand in undrawn).
-SMALL = dict(speeds=speed_grid(30.0, 90.0, 7), conicities=conicity_grid(0.05, 0.3, 3),
-             bode_speeds=(40.0,), time_speeds=(50.0,))
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def one_line(err, command):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"railss {command}: error: "), err

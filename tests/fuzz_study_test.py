@@ -28,6 +28,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings, strategies as st
 
 import railss
+from study_helpers import Counting
 from railss import _files
 from railss.cli import main
 from railss.designs import METHODS
@@ -38,18 +39,6 @@ from railss.study_file import StudySpec, load_study_spec
 REFUSALS = (ValueError, TypeError, FileExistsError, BlockingIOError)
 #: Memory a refused call may take [bytes] (its inputs aside): far below the limit (2 GB).
 REFUSAL_MEMORY = 50e6
-
-
-class Counting(ThreadPoolExecutor):
-    """An in-process executor that counts the variants it is given."""
-
-    def __init__(self):
-        super().__init__(1)
-        self.variants = 0
-
-    def submit(self, function, *args, **kwargs):
-        self.variants += len(args[3])  # _run_chunk(vehicle, columns, start, values, ...)
-        return super().submit(function, *args, **kwargs)
 
 
 @contextlib.contextmanager

@@ -18,24 +18,12 @@ import pytest
 import railss
 from railss import _files, variants
 from railss.cli import main
-from study_helpers import kill_during_study
+from study_helpers import Counting, kill_during_study
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Variants of the studies that are killed mid-run.
 N_LONG = 60
 DISTRIBUTIONS = {"gamma": ("uniform", 0.05, 0.3), "k_px=k_py": ("normal", 1.189e6, 2e5, 5e5, 2e6)}
-
-
-class Counting(ThreadPoolExecutor):
-    """An in-process executor that counts the variants it is given."""
-
-    def __init__(self):
-        super().__init__(1)
-        self.variants = 0
-
-    def submit(self, function, *args, **kwargs):
-        self.variants += len(args[3])  # _run_chunk(vehicle, columns, start, values, ...)
-        return super().submit(function, *args, **kwargs)
 
 
 def _in_process(design):
