@@ -29,6 +29,7 @@ from matplotlib.figure import Figure
 
 from railss import _files
 from railss.cli import main
+from files_test import staged
 
 ROOT = os.geteuid() == 0
 OLD = "the user's old content\n"
@@ -205,16 +206,7 @@ MARKER = ".railss-marker"
 
 
 def install(out, files, text):
-    staging = _files.Staging(out)
-    try:
-        for name in files:
-            (staging.path / name).parent.mkdir(parents=True, exist_ok=True)
-            (staging.path / name).write_text(f"{text} {name}")
-        (staging.path / MARKER).write_text(json.dumps({"from": text}))
-        staging.install(MARKER)
-    except BaseException:
-        staging.discard()
-        raise
+    staged(out, files, marker=MARKER, text=text)  # files_test's installer, this marker
 
 
 @settings(suppress_health_check=[HealthCheck.too_slow])
