@@ -37,7 +37,7 @@ from ..stability import hopf_crossings
 from ..vehicle_file import load_vehicle
 from .._results import ResultTable
 
-__all__ = ["LimitCycles", "limit_cycles", "CYCLE_COLUMNS", "NO_BRANCH"]
+__all__ = ["LimitCycles", "limit_cycles", "BRANCHES", "CYCLE_COLUMNS", "NO_BRANCH"]
 
 #: The status of a result with no branch.
 NO_BRANCH = "no branch found"
@@ -74,15 +74,14 @@ CORNER_STEP = 0.05
 JUMP = 3.0
 #: A fold's speed is refined until its error estimate is below this [m/s].
 FOLD_TOL = 5e-3
-#: solve_ivp on the orbit and its neighbours: the method and tolerances. DOP853 takes the
-#: steps its stability needs (the fastest creep pole) and is accurate far beyond them.
-METHOD = "RK45"
-RTOL = 1e-7
-#: ... and within GRAZING [m] of a wheelset's grazing of its flange, where the contact lasts a
-#: few steps and the monodromy changes like the square root of the penetration.
-RTOL_GRAZING = 1e-8
-GRAZING = 2e-5
+#: The tolerance of the time grid, relative to each state's largest value on the orbit: the
+#: trivial multiplier stays within 1e-6 of 1 (at 1e-7 it does not near a flange's grazing,
+#: where the contact lasts a few steps).
+RTOL = 1e-8
 ATOL = 1e-13
+#: A point whose trivial multiplier is further from 1 than this is converged again on a grid
+#: of twice as many steps (the multiplier is the monodromy's accuracy check).
+TRIVIAL_TOL = 1e-7
 #: The longest step times the fastest pole's modulus: inside Dormand-Prince's stability
 #: region (-3.3 on the real axis).
 STABILITY = 2.5
@@ -92,10 +91,14 @@ REGRID = 3.0
 #: Relative step of the central differences of the monodromy, d phi/dT and d phi/dv: their
 #: error is O(FD_STEP^2) against the rounding's 1e-13 / FD_STEP (measured).
 FD_STEP = 1e-5
-#: Samples of the orbit per step, for its amplitude (Dormand-Prince's dense output).
+#: Samples of the orbit per step, for its amplitude and its meetings with a flange
+#: (Dormand-Prince's dense output).
 SUBSAMPLES = 8
-#: Samples per period of :meth:`LimitCycles.orbit`.
+#: Samples per period of :meth:`LimitCycles.orbit`, and its solve_ivp tolerance (DOP853).
 SAMPLES = 256
+ORBIT_RTOL = 1e-10
+#: Newton steps at most on the ends of the steps shortened to meet a flange.
+FLANGE_STEPS = 3
 #: A multiplier is real when its imaginary part is below this.
 REAL_TOL = 1e-9
 
@@ -150,7 +153,7 @@ class _Shooting:
         self.eta = np.zeros(len(model.inputs))
         self.sigma = sigma
         self.grid = None
-        self.rtol = RTOL
+        self.density = 1.0  # the grid's steps per RK45's at RTOL (raised where M is inexact)
         self.evaluations = 0
         law = model.law
         self.flange = math.isfinite(law.flange_clearance) and law.flange_stiffness > 0
@@ -169,12 +172,13 @@ class _Shooting:
             return False
         with np.errstate(over="ignore", invalid="ignore"):
             solution = solve_ivp(lambda t, x: self.rate(x, v), (0.0, period), x0,
-                                 method="RK45", rtol=self.rtol, atol=ATOL,
+                                 method="RK45", rtol=RTOL, atol=ATOL,
                                  max_step=self._stable_step(x0, v))
         self.evaluations += solution.nfev
         if solution.status != 0 or not np.all(np.isfinite(solution.y)):
             return False
-        self.grid = np.diff(solution.t) / period
+        k = math.ceil(self.density)
+        self.grid = np.repeat(np.diff(solution.t) / (k * period), k)
         return True
 
     def _stable_step(self, x0, v):
@@ -186,7 +190,7 @@ class _Shooting:
                      for x in (np.zeros(n), x0))
         return STABILITY / radius
 
-    def regrid(self, orbit):
+    def regrid(self, orbit, force=False):
         """Set the time grid for the next point from the error estimates of ``orbit``'s
         steps (the embedded fourth-order formula on the base orbit), as RK45's step control
         would choose them: free, where :meth:`freeze` integrates once more. The grid stays
@@ -197,13 +201,14 @@ class _Shooting:
         period, v = float(orbit.z[n]), float(orbit.z[n + 1])
         starts, lengths, vectors, whole = orbit.steps
         # the error estimates relative to each state's largest value on the orbit
-        errors = np.sqrt(np.mean((vectors / (ATOL + self.rtol * orbit.peak)) ** 2, axis=1))
+        errors = np.sqrt(np.mean((vectors / (ATOL + RTOL * orbit.peak)) ** 2, axis=1))
         if whole.any():  # a step shortened to meet a flange says nothing of its length
             starts, lengths, errors = starts[whole], lengths[whole], errors[whole]
-        if errors.max() <= REGRID and np.median(errors) >= REGRID ** -5:
+        if not force and errors.max() <= REGRID and np.median(errors) >= REGRID ** -5:
             return
         factor = np.clip(0.9 * np.maximum(errors, 1e-12) ** -0.2, 0.2, 10.0)
-        wanted = np.minimum(lengths * factor, self._stable_step(orbit.z[:n], v) / period)
+        wanted = np.minimum(lengths * factor / self.density,
+                            self._stable_step(orbit.z[:n], v) / period)
 
         def at(t):  # the wanted step of the (whole) step nearest to time t
             k = int(np.searchsorted(starts, t, side="right")) - 1
@@ -220,7 +225,14 @@ class _Shooting:
         self.grid = np.array(grid)
 
     def __call__(self, z):
-        """The :class:`_Orbit` at ``z`` on the frozen grid, or None where it fails."""
+        """The :class:`_Orbit` at ``z`` on the frozen grid, or None where it fails.
+
+        Each column keeps its own clock (a fraction of its own period) and ends a step where
+        it meets a flange, at its own meeting (:meth:`_meetings`): a Runge-Kutta step across
+        the kink errs by ``O(h dJ dt)`` for a kink ``dt`` inside it, so a split shared by all
+        columns would put an ``O(h)`` error into the finite differences of the monodromy
+        (measured: 5e-4 in ``M f - f``, against 1e-8), and a neighbour that touches a flange
+        the base orbit just misses would cross it unsplit."""
         n = self.n
         x0, period, v = z[:n], float(z[n]), float(z[n + 1])
         if not (period > 0 and v > 0 and np.all(np.isfinite(z))):
@@ -244,35 +256,35 @@ class _Shooting:
         samples = [x0[lateral][:, None]]
         errors = []  # (start, length, error, whole) of the base orbit's steps, fractions of T
         peak = np.abs(x0)  # each state's largest value on the orbit
-        t = 0.0
-        with np.errstate(over="ignore", invalid="ignore"):
+        clock = np.zeros(columns)
+        on = np.full(columns, -1)  # the flange (2 w + side) each column's last step ended on
+        targets = np.cumsum(self.grid)
+        targets[-1] = 1.0
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             stages[6] = self.rate(x, speeds)
             self.evaluations += 1
-            for fraction in self.grid:
-                h = fraction * periods
-                left, fresh = np.ones(columns), False  # the share of the step still to go
-                while left[0] > 1e-12:
-                    x_new = self._step(x, h * left, speeds, stages)
-                    # the base orbit's lateral displacements inside the step (dense output)
-                    inside = x[lateral, 0][:, None] + (h[0] * left[0]) * (
-                        stages[:, lateral, 0].T @ tableau.dense) @ tableau.powers
-                    split = self._contact(x[lateral, 0], inside, fresh)
-                    done = 1.0
-                    if split is not None:  # end the step where the orbit meets a flange
-                        x_new, done = self._to_flange(x, h * left, speeds, stages, split)
-                        inside = x[lateral, 0][:, None] + (h[0] * left * done)[0] * (
-                            stages[:, lateral, 0].T @ tableau.dense) @ tableau.powers
-                    length = (h[0] * left[0] * done if split is None
-                              else h[0] * left[0] * done[0])
-                    samples.append(inside)
-                    errors.append((t, length / period,
-                                   length * (tableau.error @ stages[:, :, 0]),
-                                   split is None and not fresh))
-                    peak = np.maximum(peak, np.abs(x_new[:, 0]))
-                    t += length / period
+            for target in targets:
+                while np.any(clock < target - 1e-13):
+                    span = np.maximum(target - clock, 0.0)  # a column that is there waits
+                    h = span * periods
+                    x_new = self._step(x, h, speeds, stages)
+                    share = np.ones(columns)
+                    meetings = self._meetings(x, h, stages, on, span > 0)
+                    if meetings is not None:  # columns that meet a flange end there
+                        x_new, share = self._to_flanges(x, h, speeds, stages, *meetings)
+                    if span[0] > 0:
+                        length = h[0] * share[0]
+                        samples.append(x[lateral, 0][:, None] + length * (
+                            stages[:, lateral, 0].T @ tableau.dense) @ tableau.powers)
+                        errors.append((clock[0], length / period,
+                                       length * (tableau.error @ stages[:, :, 0]),
+                                       share[0] == 1.0 and on[0] < 0))
+                        peak = np.maximum(peak, np.abs(x_new[:, 0]))
+                    met = share < 1.0
+                    on = np.where(span > 0, np.where(met, -1 if meetings is None
+                                                     else meetings[1], -1), on)
+                    clock = np.where(met, clock + span * share, np.maximum(clock, target))
                     x = x_new
-                    left = left * (1.0 - done)
-                    fresh = split is not None
         if not np.all(np.isfinite(x)):
             return None
         monodromy = (x[:, 1:n + 1] - x[:, n + 1:2 * n + 1]) / (2.0 * steps)
@@ -298,80 +310,90 @@ class _Shooting:
         self.evaluations += 6
         return x_new
 
-    def _contact(self, y0, inside, fresh):
-        """Where the base orbit first meets a flange (``|y_wi| = y_f``) in a step, from the
-        wheelsets' displacements ``y0`` at its start and ``inside`` it (dense output, at the
-        fractions of :data:`SUBSAMPLES`): ``(fraction of the step, wheelset, side)``, or None.
-        ``fresh``: the step starts on a flange (the previous one ended there)."""
+    def _meetings(self, x, h, stages, on, moving):
+        """Where each moving column first meets a flange (``|y_wi| = y_f``) in its step, from
+        the step's dense output: ``(fractions, flanges)`` (a fraction of 1 and flange -1 for a
+        column that meets none; flange ``2 i`` is wheelset ``i``'s at ``+y_f``, ``2 i + 1`` at
+        ``-y_f``), or None. ``on``: the flange each column starts on (the last step ended
+        there), which is no new meeting."""
         if not self.flange:
             return None
+        tableau = _dormand_prince()
         clearance = self.model.law.flange_clearance
-        y = np.abs(np.hstack([y0[:, None], inside]))
-        if fresh:  # the wheelset that ended the last step on its flange starts on the side
-            on = np.abs(y[:, 0] - clearance) < 1e-9 * clearance  # it goes to
-            y[on, 0] = y[on, 1]
-        outside = y > clearance
-        change = outside[:, :-1] != outside[:, 1:]
+        lateral = self.model.lateral
+        y0 = x[lateral]  # (wheelsets, columns)
+        q = np.einsum("swc,sk->wck", stages[:, lateral, :], tableau.dense)
+        y = np.concatenate([y0[:, :, None], y0[:, :, None] + h[None, :, None]
+                            * (q @ tableau.powers)], axis=2)  # (wheelsets, columns, samples)
+        gaps = np.concatenate([y - clearance, -y - clearance])  # (flanges by sign, ...)
+        # flange 2 i + side: rows i (at +y_f) and n_w + i (at -y_f) of gaps
+        n_w = lateral.size
+        start = on >= 0
+        if start.any():  # the flange a column starts on: its first sample is on its side
+            columns = np.nonzero(start)[0]
+            rows = (on[columns] // 2) + n_w * (on[columns] % 2)
+            gaps[rows, columns, 0] = gaps[rows, columns, 1]
+        change = (np.signbit(gaps[:, :, :-1]) != np.signbit(gaps[:, :, 1:])) & moving[None, :, None]
         if not change.any():
             return None
-        first = int(np.nonzero(change.any(axis=0))[0][0])
-        low, high = first / SUBSAMPLES, (first + 1) / SUBSAMPLES
-        roots = []
-        for wheelset in np.nonzero(change[:, first])[0]:
-            # the side of the flange: the sign of y where the wheelset is beyond it
-            beyond = first if outside[wheelset, first] else first + 1
-            side = 1.0 if (y0[wheelset] if beyond == 0 else inside[wheelset, beyond - 1]) > 0 \
-                else -1.0
-            # side y(s) - y_f = 0 on the step's quartic dense output, from the samples
-            values = np.concatenate([[y0[wheelset]], inside[wheelset]])
-            roots.append((self._root(values, low, high, side, clearance), int(wheelset), side))
-        split = min(roots)
-        return split if 1e-9 < split[0] < 1.0 - 1e-9 else None
-
-    @staticmethod
-    def _root(values, low, high, side, clearance):
-        """The fraction in ``[low, high]`` where the quartic through the samples ``values``
-        (at the fractions ``0, 1/S .. 1``) meets ``side y = clearance``."""
-        fractions = np.arange(values.size) / SUBSAMPLES
-        coefficients = np.polyfit(fractions, side * values - clearance, 4)
-        found = np.roots(coefficients)
-        found = found[np.abs(found.imag) < 1e-9].real
-        found = found[(found >= low - 1e-9) & (found <= high + 1e-9)]
-        return float(found.min()) if found.size else 0.5 * (low + high)
-
-    def _to_flange(self, x, h, speeds, stages, split):
-        """The step of every column to its own meeting with the flange that the base orbit
-        meets at ``split = (fraction, wheelset, side)``: ``(x, fractions)``, the stages
-        rewritten for that step.
-
-        Each column ends its step where it meets the flange (Newton's method on its dense
-        output: the shortened step ends within about 1e-12 m of the flange), not where the base
-        orbit does: a Runge-Kutta step across the kink errs by ``O(h dJ dt)`` for a kink ``dt``
-        inside it, so a split shared by all columns would put an ``O(h)`` error into the
-        finite differences of the monodromy (measured: 5e-4 in ``M f - f``, against 1e-8)."""
-        fraction, wheelset, side = split
-        row = self.model.lateral[wheelset]
-        clearance = self.model.law.flange_clearance
-        q = stages[:, row, :].T @ _dormand_prince().dense  # (columns, 4)
-        y0 = x[row]
-        s = np.full(x.shape[1], fraction)
+        # each column's first sample interval with a change, and the flanges changing there
+        hit = change.any(axis=0)  # (columns, intervals)
+        first = np.argmax(hit, axis=1)
+        rows, cols = np.nonzero(change[:, np.arange(x.shape[1]), first])
+        k = first[cols]
+        fractions = np.concatenate([[0.0], tableau.fractions])
+        low, high = fractions[k], fractions[k + 1]
+        side, wheelset = np.divmod(rows, n_w)
+        sign = np.where(side == 1, -1.0, 1.0)
+        # sign y(s) - y_f = 0 on the quartic dense output, by Newton's method from the chord
+        # between the samples, for every (flange, column) that changes side
+        a, b = gaps[rows, cols, k], gaps[rows, cols, k + 1]
+        chord = low - a * (high - low) / (b - a)
+        coefficients = (sign * h[cols])[:, None] * q[wheelset, cols]  # (pairs, 4)
+        offset = sign * y0[wheelset, cols] - clearance
         exponents = np.arange(1, 5)
+        root = chord
         for _ in range(4):
-            gap = side * (y0 + h * np.sum(q * s[:, None] ** exponents, axis=1)) - clearance
-            slope = side * h * np.sum(q * exponents * s[:, None] ** (exponents - 1), axis=1)
-            s = s - gap / slope
-        # a neighbour that does not meet the flange in this step (the base orbit grazes it)
-        # ends where the base orbit does, as on a plain grid
-        missed = ~((np.abs(gap) < 1e-12 * clearance) & (s >= 0.0) & (s <= 1.0))
-        s[missed] = s[0]
-        stages[6] = stages[0]  # the rates at the step's start
-        return self._step(x, h * s, speeds, stages), s
+            value = offset + np.sum(coefficients * root[:, None] ** exponents, axis=1)
+            slope = np.sum(coefficients * exponents * root[:, None] ** (exponents - 1), axis=1)
+            root = root - value / slope
+        root = np.where((root >= low - 1e-9) & (root <= high + 1e-9), root, chord)
+        # each column's first meeting
+        order = np.lexsort((root, cols))
+        cols, root, flange = cols[order], root[order], (2 * wheelset + side)[order]
+        keep = np.concatenate([[True], cols[1:] != cols[:-1]])
+        s = np.ones(x.shape[1])
+        flanges = np.full(x.shape[1], -1)
+        s[cols[keep]], flanges[cols[keep]] = root[keep], flange[keep]
+        return s, flanges
+
+    def _to_flanges(self, x, h, speeds, stages, fractions, flanges):
+        """The step of every column that meets a flange to that meeting (Newton's method on
+        the end of the shortened step, from the dense output's root: within 1e-13 m of the
+        flange), the others' whole: ``(x, shares)``, the stages rewritten for that step."""
+        clearance = self.model.law.flange_clearance
+        met = flanges >= 0
+        columns = np.nonzero(met)[0]
+        rows = self.model.lateral[flanges[columns] // 2]
+        sign = np.where(flanges[columns] % 2 == 1, -1.0, 1.0)
+        s = fractions.copy()
+        start = stages[0].copy()  # the rates at the step's start
+        for _ in range(FLANGE_STEPS):
+            stages[6] = start
+            x_new = self._step(x, h * s, speeds, stages)
+            gap = sign * x_new[rows, columns] - clearance
+            if np.max(np.abs(gap)) < 1e-11 * clearance:
+                break
+            rate = sign * x_new[self.model.n + rows, columns]
+            s[columns] = np.clip(s[columns] - gap / (rate * h[columns]), 0.0, 1.0)
+        return x_new, s
 
 
 class _Tableau(typing.NamedTuple):
     a: np.ndarray
     b: np.ndarray
     dense: np.ndarray
+    fractions: np.ndarray  # the samples of a step
     powers: np.ndarray
     error: np.ndarray
 
@@ -379,11 +401,11 @@ class _Tableau(typing.NamedTuple):
 @functools.lru_cache(maxsize=1)
 def _dormand_prince():
     """scipy's RK45 (Dormand-Prince 5(4)): its ``A``, ``B``, the dense output's ``P``, the
-    powers of the sample fractions of a step and the error estimate's ``E``."""
+    sample fractions of a step and their powers, and the error estimate's ``E``."""
     from scipy.integrate import RK45  # noqa: E402  (scipy.integrate: here only)
 
     fractions = (np.arange(SUBSAMPLES) + 1.0) / SUBSAMPLES
-    return _Tableau(np.array(RK45.A), np.array(RK45.B), np.array(RK45.P),
+    return _Tableau(np.array(RK45.A), np.array(RK45.B), np.array(RK45.P), fractions,
                     fractions[None, :] ** np.arange(1, 5)[:, None], np.array(RK45.E))
 
 
@@ -477,17 +499,17 @@ def _row(branch, point, model, sigma, kind=""):
     n = sigma.size
     z, orbit = point.z, point.orbit
     others, trivial = _multipliers(orbit, model, sigma)
-    amplitudes = [float(a) for a in np.abs(orbit.samples).max(axis=1)]
+    amplitudes = [float(a) for a in _amplitudes(point, len(model.lateral))]
     floquet = float(np.max(np.abs(others))) if others.size else 0.0
     row = {"branch": branch, "speed": float(z[n + 1]), "period": float(z[n]),
            "frequency": 1.0 / float(z[n]), "amplitude": amplitudes[0]}
     row.update({f"amplitude_w{k + 1}": a for k, a in enumerate(amplitudes)})
     row.update({"floquet": floquet, "trivial": trivial, "stable": bool(floquet < 1.0),
                 "kind": kind})
-    return row, _counts(others)
+    return row
 
 
-def _hopf_start(model, speed, frequency, shooting_scale=None):
+def _hopf_start(model, speed, frequency):
     """The start of a branch at a Hopf crossing: ``(sigma, z0, tangent0, phase, period)``.
 
     The eigenvector ``q`` of the crossing pole ``i w`` of the Jacobian at the centred run (the
@@ -580,20 +602,25 @@ def _refused(point, previous, step, scale, n_w):
     return "jump" if change > JUMP * step else None
 
 
-def _grazing(model, point, older=None, step=0.0):
-    """True when a wheelset of the point's orbit is within :data:`GRAZING` of grazing its
-    flange, or, given the point before and the next step, may be by the next point (its
-    amplitude extrapolated)."""
-    clearance = model.law.flange_clearance
-    if not math.isfinite(clearance) or point.orbit is None:
-        return False
-    n_w = len(model.lateral)
-    gap = _amplitudes(point, n_w) - clearance
-    if older is not None and older.orbit is not None and point.s > older.s:
-        ahead = gap + step * (gap - (_amplitudes(older, n_w) - clearance)) / (point.s - older.s)
-        if np.any(np.signbit(ahead) != np.signbit(gap)) or np.any(np.abs(ahead) < GRAZING):
-            return True
-    return bool(np.any(np.abs(gap) < GRAZING))
+def _accurate(shoot, model, scale, point, previous, step, phase):
+    """The point, converged again on finer grids while its trivial multiplier is further than
+    :data:`TRIVIAL_TOL` from 1: an a-posteriori check of the monodromy, whose accuracy the base
+    orbit's error control does not govern (a neighbour may follow dynamics the orbit does not
+    excite). The grid coarsens again, down to RK45's own, where the check is easily met."""
+    for _ in range(3):
+        trivial = _multipliers(point.orbit, model, shoot.sigma)[1]
+        if trivial <= TRIVIAL_TOL:
+            break
+        shoot.density *= 2.0
+        shoot.regrid(point.orbit, force=True)
+        finer = _newton(shoot, scale, point.z, previous.z, previous.tangent, step, phase)
+        if finer is None:
+            break
+        finer.s, finer.iterations, point = point.s, point.iterations, finer
+    if trivial < 0.03 * TRIVIAL_TOL and shoot.density > 1.0:
+        shoot.density = max(1.0, shoot.density / 1.5)
+        shoot.regrid(point.orbit, force=True)
+    return point
 
 
 def _turn(scale, a, b):
@@ -641,15 +668,7 @@ def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar):
                                        f"({why})")
             continue
         point.s = previous.s + step
-        if shoot.rtol != RTOL_GRAZING and _grazing(model, point):
-            # a grazing orbit found on the coarser grid: converged again on the finer one
-            shoot.rtol = RTOL_GRAZING
-            shoot.regrid(point.orbit)
-            polished = _newton(shoot, scale, point.z, previous.z, previous.tangent, step, phase)
-            if polished is None:
-                step *= 0.5
-                continue
-            polished.s, point = point.s, polished
+        point = _accurate(shoot, model, scale, point, previous, step, phase)
         v = point.z[n + 1]
         amplitudes = _amplitudes(point, n_w)
         if not v_min <= v <= v_max:
@@ -681,7 +700,6 @@ def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar):
             step *= 0.5
         elif point.iterations <= EASY:
             step = min((2.0 if point.iterations < EASY else 1.5) * step, MAX_STEP)
-        shoot.rtol = RTOL_GRAZING if _grazing(model, previous, older, step) else RTOL
         shoot.regrid(point.orbit)
 
 
@@ -693,15 +711,16 @@ class LimitCycles(ResultTable):
     the rows; for anything else DataFrame-like take :meth:`to_pandas`.
 
     Columns, one row per point, branch by branch in the order of continuation: ``branch``
-    (0, 1 ..: the Hopf crossings in the range by speed), ``speed`` [m/s], ``period`` [s],
+    (0, 1 ..: the Hopf crossings that start them, by speed), ``speed`` [m/s], ``period`` [s],
     ``frequency`` [Hz], ``amplitude`` [m] (the largest ``|y_w1|`` over one period),
     ``amplitude_w1`` .. [m] (each wheelset's), ``floquet`` [-] (the largest modulus of the
-    Floquet multipliers other than the trivial one), ``trivial`` [-] (``|M u - u|`` for the
-    orbit's unit velocity ``u``: 0 on an exact orbit), ``stable`` (every multiplier but the
-    trivial one inside the unit circle), ``kind``: ``"hopf"`` (the branch's start, amplitude
-    0), ``"fold"`` (the speed turns back), ``"period-doubling"`` or ``"torus"`` (a real
-    multiplier leaves the unit circle at -1, a complex pair elsewhere: the first point after),
-    else ``""``.
+    Floquet multipliers other than the trivial one), ``trivial`` [-] (the trivial multiplier's
+    distance from 1: 0 on an exact orbit), ``stable`` (every multiplier but the trivial one
+    inside the unit circle), ``kind``: ``"hopf"`` (the branch's start: amplitude 0 at the
+    crossing speed), ``"fold"`` (the speed turns back: located to 5e-3 m/s), ``"period-doubling"``
+    or ``"torus"`` (a real multiplier leaves the unit circle at -1, a complex pair elsewhere
+    than at +1: the first point after), else ``""``. A Hopf point is stable as its branch's
+    first cycle, a fold as its stable side (its own multiplier is at +1).
 
     Attributes
     ----------
@@ -710,16 +729,21 @@ class LimitCycles(ResultTable):
     v_min, v_max : float
         The speed range [m/s].
     creep_law, friction, flange_clearance, flange_stiffness, geometry
-        The wheel-rail settings (docs/nonlinear.md "Settings").
-    status : str
-        ``"found"``, or :data:`NO_BRANCH` (``"no branch found"``), with an empty table.
-    stopped : tuple of str
-        Why each branch's continuation stopped (range end, derailment, max points, a step too
-        small, back to the centred run), or, with no branch, why there is none.
+        The wheel-rail settings (docs/nonlinear.md "Settings"); ``flange_clearance`` [m],
+        ``flange_stiffness`` [N/m].
     linear_speed : float or None
-        The linear critical speed [m/s] (the lowest crossing into instability in the range).
+        The linear critical speed [m/s]: the lowest crossing into instability in the range.
+    status : str
+        ``"found"``, or :data:`NO_BRANCH` (``"no branch found"``) with an empty table.
+    stopped : tuple of str
+        Why each branch's continuation stopped (``"range end ..."``, ``"derailment ..."``,
+        ``"max points ..."``, ``"back to the centred run ..."``, ``"step too small ..."``), or,
+        with no branch, why there is none.
+    hopf : tuple of str
+        Each branch's Hopf bifurcation: ``"subcritical"`` (its first cycles lie where the
+        centred run is stable) or ``"supercritical"``.
     evaluations : int
-        Right-hand-side evaluations (of many states at once).
+        Evaluations of the right-hand side (each of many states at once).
     """
 
     vehicle: str
@@ -730,28 +754,44 @@ class LimitCycles(ResultTable):
     flange_clearance: float
     flange_stiffness: float
     geometry: str
+    linear_speed: float | None
     status: str
     stopped: tuple = ()
-    linear_speed: float | None = None
+    hopf: tuple = ()
     evaluations: int = 0
     states: np.ndarray = dataclasses.field(default=None, repr=False)
-    settings: dict = dataclasses.field(default=None, repr=False)
     source: object = dataclasses.field(default=None, repr=False)
-    CONTEXT = ("vehicle", "creep_law", "friction", "flange_clearance", "flange_stiffness",
-               "geometry")
+    settings: dict = dataclasses.field(default=None, repr=False)
+    CONTEXT = ("vehicle", "v_min", "v_max", "creep_law", "friction", "flange_clearance",
+               "flange_stiffness", "geometry", "linear_speed")
+    #: The units of the columns.
+    UNITS = {"speed": "m/s", "period": "s", "frequency": "Hz", "amplitude": "m",
+             "floquet": "-", "trivial": "-"}
 
     def orbit(self, i):
-        """The periodic solution of row ``i`` over one period, by :func:`railss.simulate_nonlinear`
-        from its initial state (tight tolerances): a ``control.TimeResponseData`` with its
-        states and outputs (the guiding forces ``Y_1 ..`` included)."""
+        """The periodic solution of row ``i`` over one period, from its initial state, by
+        :func:`railss.simulate_nonlinear` at tight tolerances.
+
+        Parameters
+        ----------
+        i : int
+            A row of the table.
+
+        Returns
+        -------
+        control.TimeResponseData
+            Its states and outputs (the guiding forces ``Y_1 ..`` [N] included), sampled
+            256 times per period; a Hopf point's orbit is the centred run.
+        """
         i = _validate.count(i, "i", minimum=0)
         if i >= len(self.table):
-            raise ValueError(f"i must be a row of the table (0 .. {len(self.table) - 1}), got {i}")
+            raise ValueError(f"i must be a row of the table, 0 .. {len(self.table) - 1}, "
+                             f"got {i}")
         row = self.table.iloc[i]
         period = float(row["period"])
         return simulate_nonlinear(self.source, float(row["speed"]), None, period,
                                   initial_state=self.states[i], dt=period / SAMPLES,
-                                  rtol=RTOL, atol=ATOL, method=METHOD, **self.settings)
+                                  rtol=ORBIT_RTOL, atol=ATOL, method="DOP853", **self.settings)
 
     def plot(self, **kwargs):
         """The bifurcation diagram, :func:`railss.hunting_plot.bifurcation_plot`; returns its
@@ -761,18 +801,21 @@ class LimitCycles(ResultTable):
         return bifurcation_plot(self, **kwargs)
 
 
-def limit_cycles(vehicle, v_min=None, v_max=None, *, max_points=200, progress=False,
-                 **wheel_rail):
+#: The branches :func:`limit_cycles` follows.
+BRANCHES = ("all", "critical")
+
+
+def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=200,
+                 progress=False, **wheel_rail):
     """Branches of periodic solutions (limit cycles) of the nonlinear vehicle on a perfect
-    track, continued in speed from every Hopf crossing of the linear model in the range
-    (docs/limit_cycles.md).
+    track, continued in speed from the Hopf crossings of the linear model (docs/limit_cycles.md).
 
     Each branch starts at a crossing of :func:`railss.hopf_crossings` with the orbit of its
-    eigenvector at 0.2 mm of ``y_w1``; periodic orbits by single shooting with a phase
-    condition, the monodromy by finite differences of neighbouring trajectories integrated
+    eigenvector at 0.2 mm of ``y_w1``. Periodic orbits by single shooting with a phase
+    condition, the monodromy by central differences of neighbouring trajectories integrated
     with the orbit; pseudo-arclength continuation in ``(x0, T, v)`` with step control, through
-    folds (each located to 1e-3 m/s) and through the flange's kink; Floquet multipliers from
-    the monodromy.
+    folds (each located to 5e-3 m/s) and where a wheelset starts to touch its flange; Floquet
+    multipliers from the monodromy.
 
     Parameters
     ----------
@@ -782,6 +825,9 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, max_points=200, progress=Fa
         The speed range [m/s] (default ``railss.defaults["critical_speed.v_min"]``,
         ``["critical_speed.v_max"]``): the Hopf crossings in it start branches, and a branch
         stops where it leaves it.
+    branches : {"all", "critical"}
+        Start at every Hopf crossing in the range, or only at the linear critical speed's
+        (the lowest crossing into instability).
     max_points : int
         Points at most per branch.
     progress : bool or None
@@ -793,86 +839,98 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, max_points=200, progress=Fa
     Returns
     -------
     LimitCycles
-        The points, with ``status`` ``"found"`` or ``"no branch found"`` (no Hopf crossing in
-        the range, or equations that are linear up to derailment: linear creep, uniform
-        geometry and no flange in reach), and why each branch stopped (``stopped``).
+        The points, ``status`` ``"found"`` or ``"no branch found"`` (no Hopf crossing in the
+        range, or equations that are linear up to derailment: linear creep, uniform geometry
+        and no flange in reach, where cycles are not isolated), and why each branch stopped
+        (``stopped``).
+
+    Examples
+    --------
+    >>> import railss
+    >>> cycles = railss.limit_cycles("seed", 50.0, 70.0, friction=0.3, creep_law="linear",
+    ...                              flange_clearance=1.0, flange_stiffness=1.46e7)
+    >>> cycles.status, len(cycles)
+    ('no branch found', 0)
     """
     source = vehicle
     vehicle = load_vehicle(vehicle)
     v_min = defaults["critical_speed.v_min"] if v_min is None else v_min
     v_max = defaults["critical_speed.v_max"] if v_max is None else v_max
     v_min, v_max = _validate.speed_range(v_min, v_max)
+    if branches not in BRANCHES:
+        raise ValueError(f"branches must be one of {', '.join(map(repr, BRANCHES))}, got "
+                         f"{_validate.show(branches)}{_validate.suggest(str(branches), BRANCHES)}")
     max_points = _validate.count(max_points, "max_points")
     if progress not in (True, False, None):
         raise ValueError(f"progress must be True, False or None, got {progress!r}")
     model = nonlinear_model_of(vehicle, wheel_rail)
     law = model.law
-    context = dict(vehicle=vehicle.name, v_min=v_min, v_max=v_max, creep_law=law.creep_law,
-                   friction=law.friction, flange_clearance=law.flange_clearance,
-                   flange_stiffness=law.flange_stiffness, geometry=law.geometry,
-                   settings=dict(wheel_rail), source=source if not isinstance(source, str)
-                   else vehicle)
+    n, n_w = len(model.states), len(model.lateral)
     crossings = hopf_crossings(vehicle, v_min, v_max).to_pandas()
     rising = crossings[crossings["direction"] > 0]
     linear_speed = float(rising["speed"].iloc[0]) if len(rising) else None
     hopf = crossings[crossings["kind"] == "hopf"]
-    n_w = len(model.lateral)
+    if branches == "critical":
+        hopf = hopf[hopf["speed"] == linear_speed]
+    context = dict(vehicle=vehicle.name, v_min=v_min, v_max=v_max, creep_law=law.creep_law,
+                   friction=law.friction, flange_clearance=law.flange_clearance,
+                   flange_stiffness=law.flange_stiffness, geometry=law.geometry,
+                   linear_speed=linear_speed, source=vehicle if isinstance(source, str)
+                   else source, settings=dict(wheel_rail))
     columns = CYCLE_COLUMNS + [f"amplitude_w{k + 1}" for k in range(n_w)] + _TAIL_COLUMNS
-    empty = pd.DataFrame({c: pd.Series(dtype=_dtype(c)) for c in columns})
     why = None
     if not len(hopf):
-        why = f"no Hopf crossing in {v_min:g} .. {v_max:g} m/s"
+        why = (f"no Hopf crossing in {v_min:g} .. {v_max:g} m/s" if branches == "all" else
+               f"no crossing into instability in {v_min:g} .. {v_max:g} m/s")
     elif _is_linear(model):
-        why = ("the equations are linear (linear creep, uniform geometry, no flange in reach): "
-               "no isolated periodic orbit")
+        why = ("the equations are linear (linear creep, uniform geometry, no flange in reach):"
+               " their periodic orbits are not isolated")
     if why is not None:
-        return LimitCycles(empty, status=NO_BRANCH, stopped=(f"{NO_BRANCH}: {why}",),
-                           linear_speed=linear_speed, states=np.zeros((0, len(model.states))),
-                           **context)
+        return LimitCycles(_table([], columns), status=NO_BRANCH,
+                           stopped=(f"{NO_BRANCH}: {why}",), states=np.zeros((0, n)), **context)
     limit = _derailment_limit(model)
-    rows, states, stopped = [], [], []
-    n = len(model.states)
-    shoot = None
+    rows, states, stopped, kinds, shoot = [], [], [], [], None
     bar = _progress.progress_bar(desc="limit cycles", progress=progress, unit="point")
     try:
         for branch, crossing in enumerate(hopf.itertuples()):
             start = _hopf_start(model, crossing.speed, crossing.frequency)
             sigma, z0, _, _, period = start
-            shoot = _Shooting(model, sigma) if shoot is None else shoot
+            if shoot is None:
+                shoot = _Shooting(model, sigma)
             shoot.sigma, shoot.grid = sigma, None
-            scale = _Scale(sigma, period)
-            points, kinds, why = _branch(shoot, model, scale, start, v_min, v_max, max_points,
-                                         limit, bar)
+            points, point_kinds, why = _branch(shoot, model, _Scale(sigma, period), start,
+                                               v_min, v_max, max_points, limit, bar)
             stopped.append(why)
             if not points:
                 continue
-            first, _ = _row(branch, points[0], model, sigma)
-            rows.append(_hopf_row(branch, crossing, period, first, n_w, model, z0))
+            first = _row(branch, points[0], model, sigma)
+            side = (first["speed"] - crossing.speed) * crossing.direction
+            kinds.append("subcritical" if side < 0 else "supercritical")
+            branch_rows = [_hopf_row(branch, crossing, period, first, n_w, model)]
             states.append(np.zeros(n))
-            for point, kind in zip(points, kinds):
-                rows.append(_row(branch, point, model, sigma, kind)[0])
+            for point, kind in zip(points, point_kinds):
+                branch_rows.append(_row(branch, point, model, sigma, kind))
                 states.append(point.z[:n])
-            _fold_stability(rows)
+            _fold_stability(branch_rows)
+            rows.extend(branch_rows)
     finally:
         bar.close()
-    table = pd.DataFrame(rows, columns=columns).astype({c: _dtype(c) for c in columns})
-    status = "found" if rows else NO_BRANCH
-    return LimitCycles(table, status=status, stopped=tuple(stopped), linear_speed=linear_speed,
-                       evaluations=shoot.evaluations if shoot else 0,
+    return LimitCycles(_table(rows, columns), status="found" if rows else NO_BRANCH,
+                       stopped=tuple(stopped), hopf=tuple(kinds),
+                       evaluations=shoot.evaluations if shoot is not None else 0,
                        states=np.array(states).reshape(-1, n), **context)
 
 
-def _dtype(column):
-    if column in ("branch",):
-        return int
-    if column == "stable":
-        return bool
-    if column == "kind":
-        return object
-    return float
+def _table(rows, columns):
+    """The table of rows (dicts), its columns typed (also when empty)."""
+    types = {column: float for column in columns}
+    types.update(branch=int, stable=bool, kind=object)
+    if not rows:
+        return pd.DataFrame({c: pd.Series(dtype=types[c]) for c in columns})
+    return pd.DataFrame(rows, columns=columns).astype(types)
 
 
-def _hopf_row(branch, crossing, period, first, n_w, model, z0):
+def _hopf_row(branch, crossing, period, first, n_w, model):
     """The row of a branch's Hopf point: amplitude 0 at the crossing speed; its multipliers
     are the centred run's ``exp(s T)``, the crossing pair's at 1 (the trivial one and its
     partner); stable as the branch's first cycle."""
@@ -894,7 +952,5 @@ def _fold_stability(rows):
     multiplier at +1 is neither in nor out."""
     for k, row in enumerate(rows):
         if row["kind"] == "fold":
-            neighbours = [rows[j]["stable"] for j in (k - 1, k + 1)
-                          if 0 <= j < len(rows) and rows[j]["branch"] == row["branch"]
-                          and rows[j]["kind"] != "hopf"]
-            row["stable"] = any(neighbours)
+            row["stable"] = any(rows[j]["stable"] for j in (k - 1, k + 1)
+                                if 0 <= j < len(rows) and rows[j]["kind"] not in ("hopf", "fold"))
