@@ -33,7 +33,8 @@ LAYERS = (
     ("parameter studies", ("variants",)),
     ("sensitivity", ("sobol",)),
     ("the study", ("study",)),
-    ("plots", ("stability_plot", "response_plot", "contact_plot", "variants_plot")),
+    ("plots", ("stability_plot", "response_plot", "contact_plot", "variants_plot",
+               "hunting_plot")),
     ("rendering", ("report_html", "study_file")),
     ("command line", ("cli",)),
 )

@@ -528,15 +528,18 @@ def _hopf_start(model, speed, frequency):
     return sigma, z0, tangent, (-omega * q.imag, np.zeros(n)), period
 
 
+#: Without a flange in reach, a wheelset this far from the track centre line [m] has left it:
+#: railss.response's own limit (``_NO_RAIL``, private there: to be shared).
+NO_RAIL = 0.1
+
+
 def _derailment_limit(model):
     """The amplitude [m] beyond which a wheelset has left the rail, as
     :func:`railss.simulate_nonlinear` says (docs/nonlinear.md "Simulation")."""
-    from ..response import _NO_RAIL  # noqa: E402  (the one definition of no rail in reach)
-
     clearance = model.law.flange_clearance
     margin = _validate.number(defaults["nonlinear.derailment"],
                               'defaults["nonlinear.derailment"]', "m", positive=True)
-    return min(clearance + margin, _NO_RAIL) if math.isfinite(clearance) else _NO_RAIL
+    return min(clearance + margin, NO_RAIL) if math.isfinite(clearance) else NO_RAIL
 
 
 def _is_linear(model):

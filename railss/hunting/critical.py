@@ -1,0 +1,197 @@
+"""The nonlinear critical speed: the lowest speed at which the vehicle hunts on a stable cycle
+(docs/limit_cycles.md), by continuation of the limit cycles from the linear critical speed's
+Hopf crossing (:func:`railss.limit_cycles`) or by the ramp-down test
+(:func:`railss.ramp_down`).
+"""
+
+import dataclasses
+import math
+
+import pandas as pd
+
+from .. import _validate
+from ..stability import critical_speed
+from ..vehicle_file import load_vehicle
+from .cycles import NO_BRANCH, LimitCycles, limit_cycles
+from .ramp import ramp_down
+
+__all__ = ["NonlinearCriticalSpeed", "nonlinear_critical_speed", "METHODS", "RANGE_ABOVE"]
+
+#: The methods of :func:`nonlinear_critical_speed`.
+METHODS = ("continuation", "ramp-down")
+
+#: The continuation's default top speed, as a multiple of the linear critical speed.
+RANGE_ABOVE = 1.2
+
+
+@dataclasses.dataclass(frozen=True)
+class NonlinearCriticalSpeed:
+    """The outcome of :func:`nonlinear_critical_speed`.
+
+    Attributes
+    ----------
+    vehicle : str
+        Name of the vehicle.
+    method : {"continuation", "ramp-down"}
+        How it was found.
+    status : str
+        ``"critical"``: a stable cycle was found; ``"no stable cycle"``: the branches found
+        have none; ``"no branch found"``: there is no branch (:attr:`LimitCycles.stopped`
+        says why).
+    speed : float or None
+        The nonlinear critical speed [m/s]: the lowest speed of a stable cycle on the branches
+        found (continuation), or where the ramp's hunting stopped (ramp-down).
+    amplitude : float or None
+        That cycle's largest ``|y_w1|`` [m] (continuation).
+    frequency : float or None
+        That cycle's frequency [Hz] (continuation).
+    linear_speed : float or None
+        The linear critical speed [m/s].
+    hopf : {"subcritical", "supercritical"} or None
+        The linear critical speed's Hopf bifurcation, from its branch's first cycles: a
+        subcritical one has unstable cycles below the linear critical speed, and hunting may
+        start there after a disturbance.
+    cycles : LimitCycles or None
+        The branches (continuation).
+    ramp : RampDown or None
+        The ramp-down (ramp-down).
+    """
+
+    vehicle: str
+    method: str
+    status: str
+    speed: float | None
+    amplitude: float | None
+    frequency: float | None
+    linear_speed: float | None
+    hopf: str | None
+    cycles: LimitCycles | None = dataclasses.field(default=None, repr=False, compare=False)
+    ramp: object = dataclasses.field(default=None, repr=False, compare=False)
+
+    @property
+    def gap(self):
+        """``linear_speed - speed`` [m/s]: how far below the linear critical speed the
+        vehicle can hunt (None unless both are known)."""
+        if self.speed is None or self.linear_speed is None:
+            return None
+        return self.linear_speed - self.speed
+
+    def to_pandas(self):
+        """The result as a one-row DataFrame: ``vehicle``, ``method``, ``status``, ``speed``,
+        ``linear_speed`` and ``gap`` [m/s], ``amplitude`` [m], ``frequency`` [Hz], ``hopf``
+        (NaN where unknown)."""
+        row = {key: getattr(self, key) for key in ("vehicle", "method", "status", "speed",
+                                                   "linear_speed", "gap", "amplitude",
+                                                   "frequency", "hopf")}
+        table = pd.DataFrame([{key: (math.nan if value is None else value)
+                               for key, value in row.items()}])
+        return table.astype({key: float for key in ("speed", "linear_speed", "gap",
+                                                    "amplitude", "frequency")})
+
+    def plot(self, **kwargs):
+        """The bifurcation diagram with both critical speeds,
+        :func:`railss.hunting_plot.bifurcation_plot` (continuation only); returns its
+        Figure."""
+        if self.cycles is None:
+            raise ValueError("plot: a ramp-down result has no branches to draw; plot its "
+                             "ramp (result.ramp.plot())")
+        from ..hunting_plot import bifurcation_plot
+
+        return bifurcation_plot(self, **kwargs)
+
+    def __str__(self):
+        """The result in words."""
+        def speed(v):
+            return f"{v:.2f} m/s ({v * 3.6:.1f} km/h)"
+
+        lines = []
+        if self.status == "critical":
+            lines.append(f"nonlinear critical speed {speed(self.speed)} ({self.method})")
+            if self.amplitude is not None:
+                lines.append(f"  stable cycle there: {1000 * self.amplitude:.2f} mm of y_w1, "
+                             f"{self.frequency:.3f} Hz")
+        else:
+            lines.append(f"no nonlinear critical speed: {self.status}")
+        if self.linear_speed is not None:
+            lines.append(f"linear critical speed {speed(self.linear_speed)}"
+                         + (f", {self.hopf} Hopf bifurcation" if self.hopf else ""))
+        if self.gap is not None:
+            lines.append(f"  gap {self.gap:.2f} m/s")
+        return "\n".join(lines)
+
+
+def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=None, *,
+                             branches="critical", max_points=200, progress=False,
+                             **wheel_rail):
+    """The nonlinear critical speed: the lowest speed at which the vehicle hunts on a stable
+    limit cycle (docs/limit_cycles.md).
+
+    ``"continuation"`` follows the branch of periodic solutions born at the linear critical
+    speed's Hopf crossing (:func:`railss.limit_cycles`; every crossing's with
+    ``branches="all"``) and takes the lowest speed of a stable cycle on it: where the branch
+    is subcritical this is its fold, found to 5e-3 m/s. ``"ramp-down"`` runs
+    :func:`railss.ramp_down` and takes the speed at which its hunting stops (a ramp lags the
+    fold).
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A Vehicle, a preset name or a TOML file path.
+    method : {"continuation", "ramp-down"}
+        How to find it.
+    v_min, v_max : float, optional
+        The continuation's speed range [m/s]: ``v_min`` as :func:`railss.limit_cycles`,
+        ``v_max`` by default :data:`RANGE_ABOVE` (1.2) times the linear critical speed: a
+        stable branch that has climbed above it would give a lower stable cycle only by
+        turning back, which a larger ``v_max`` follows.
+    branches : {"critical", "all"}
+        The linear critical speed's branch only, or those of every Hopf crossing in the
+        range.
+    max_points : int
+        Points at most per branch.
+    progress : bool or None
+        A progress bar (True, False, None: on a terminal).
+    **wheel_rail
+        ``friction``, ``creep_law``, ``geometry``, ``flange_clearance`` [m],
+        ``flange_stiffness`` [N/m]: the vehicle file's ``[wheel_rail]``, overridden by these.
+
+    Returns
+    -------
+    NonlinearCriticalSpeed
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {_validate.show(method)}"
+                         f"{_validate.suggest(str(method), METHODS)} (one of "
+                         f"{', '.join(METHODS)})")
+    vehicle = load_vehicle(vehicle)
+    if method == "ramp-down":
+        ramp = ramp_down(vehicle, **wheel_rail)
+        linear = critical_speed(vehicle)
+        return NonlinearCriticalSpeed(
+            vehicle=vehicle.name, method=method, status="critical", speed=float(ramp.speed),
+            amplitude=None, frequency=None,
+            linear_speed=linear.speed if linear.status == "critical" else None, hopf=None,
+            ramp=ramp)
+    if v_max is None:
+        linear = critical_speed(vehicle, v_min=v_min)
+        if linear.status == "critical":
+            v_max = RANGE_ABOVE * linear.speed
+    cycles = limit_cycles(vehicle, v_min, v_max, branches=branches, max_points=max_points,
+                          progress=progress, **wheel_rail)
+    table = cycles.table
+    hopf = None
+    first = table[(table["kind"] == "hopf") & (table["speed"] == cycles.linear_speed)]
+    if len(first):
+        hopf = cycles.hopf[int(first["branch"].iloc[0])]
+    stable = table[table["stable"]]  # a supercritical Hopf point with its stable cycles
+    if cycles.status == NO_BRANCH or not len(stable):
+        return NonlinearCriticalSpeed(
+            vehicle=vehicle.name, method=method,
+            status=NO_BRANCH if cycles.status == NO_BRANCH else "no stable cycle", speed=None,
+            amplitude=None, frequency=None, linear_speed=cycles.linear_speed, hopf=hopf,
+            cycles=cycles)
+    lowest = stable.loc[stable["speed"].idxmin()]
+    return NonlinearCriticalSpeed(
+        vehicle=vehicle.name, method=method, status="critical", speed=float(lowest["speed"]),
+        amplitude=float(lowest["amplitude"]), frequency=float(lowest["frequency"]),
+        linear_speed=cycles.linear_speed, hopf=hopf, cycles=cycles)

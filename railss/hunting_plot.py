@@ -1,0 +1,156 @@
+"""Plots of the nonlinear hunting analyses: the bifurcation diagram of the limit cycles.
+
+Compute, then plot: the function takes the results of :mod:`railss.hunting` (or a
+:class:`~railss.hunting.cycles.LimitCycles` table's ``to_pandas()`` read back from a CSV file:
+its context is in constant columns) and computes nothing a user could not get from that API;
+it takes ``ax=`` and returns its matplotlib Figure. docs/limit_cycles.md shows what it is for.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+from matplotlib.lines import Line2D
+
+from ._plotting import figure_and_axes
+from ._results import context_value
+
+__all__ = ["bifurcation_plot"]
+
+KMH = 3.6  # km/h per m/s
+_MARKERS = {"hopf": ("o", "white", "Hopf point"), "fold": ("D", "gold", "fold"),
+            "period-doubling": ("s", "tab:purple", "period doubling"),
+            "torus": ("^", "tab:cyan", "torus (Neimark-Sacker)")}
+
+
+def _speed_text(speed):
+    return f"{speed:.2f} m/s ({speed * KMH:.1f} km/h)"
+
+
+def _runs(stable):
+    """Index ranges ``(start, stop)`` (inclusive ends, shared at the changes) of the runs of
+    one stability along a branch's points, so that solid and dashed pieces meet."""
+    runs, start = [], 0
+    for k in range(1, len(stable) + 1):
+        if k == len(stable) or stable[k] != stable[start]:
+            runs.append((start, min(k, len(stable) - 1), bool(stable[start])))
+            start = k
+    return runs
+
+
+def bifurcation_plot(cycles, ramp=None, ax=None):
+    """The bifurcation diagram: each branch's cycle amplitude against speed, stable solid,
+    unstable dashed, its Hopf and fold points (and any period doubling or torus) marked, the
+    linear and nonlinear critical speeds drawn as vertical lines, and a ramp-down over it.
+
+    Parameters
+    ----------
+    cycles : LimitCycles, NonlinearCriticalSpeed or pandas.DataFrame
+        From :func:`railss.limit_cycles` or :func:`railss.nonlinear_critical_speed`, or the
+        cycles' ``to_pandas()`` read back from a file (``vehicle`` and ``linear_speed`` [m/s]
+        from its constant columns). The nonlinear critical speed is a
+        NonlinearCriticalSpeed's, else the lowest speed of a stable cycle in the table.
+    ramp : RampDown or pandas.DataFrame, optional
+        A :func:`railss.ramp_down` (its ``to_pandas()`` columns ``speed`` [m/s] and
+        ``amplitude_w1`` [m]), drawn over the branches.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The branches' lines have gid ``"stable"`` or ``"unstable"`` (x: speed [m/s], y:
+        amplitude [mm]), the markers gid ``"hopf"``, ``"fold"`` ..., the critical speeds'
+        lines ``"linear_speed"`` and ``"nonlinear_speed"``, the ramp ``"ramp"``.
+    """
+    speed = context_value(cycles, "speed") if hasattr(cycles, "cycles") else None
+    if hasattr(cycles, "cycles"):  # a NonlinearCriticalSpeed
+        cycles = cycles.cycles
+    table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
+        drop=True)
+    needed = {"branch", "speed", "amplitude", "stable", "kind"}
+    if not needed <= set(table.columns):
+        raise ValueError("bifurcation_plot: give railss.limit_cycles's result, "
+                         "railss.nonlinear_critical_speed's or the cycles' to_pandas(); got a "
+                         f"table with columns {list(table.columns)}")
+    vehicle = context_value(table, "vehicle", "")
+    linear = context_value(table, "linear_speed")
+    linear = None if linear is None or not math.isfinite(float(linear)) else float(linear)
+    stable = table["stable"].astype(str).str.lower().isin(("true", "1")).to_numpy()
+    if speed is None and stable.any():
+        speed = float(table["speed"].to_numpy(float)[stable].min())
+    fig, ax = figure_and_axes(ax, (9.5, 5.5))
+    colours = [f"C{k % 10}" for k in range(10)]
+    handles = []
+    for k, (branch, rows) in enumerate(table.groupby("branch", sort=True)):
+        v = rows["speed"].to_numpy(float)
+        a = 1000.0 * rows["amplitude"].to_numpy(float)
+        flags = stable[rows.index.to_numpy()]
+        colour = colours[k % len(colours)]
+        for start, stop, is_stable in _runs(flags):
+            line, = ax.plot(v[start:stop + 1], a[start:stop + 1], color=colour,
+                            linestyle="-" if is_stable else "--",
+                            linewidth=2.0 if is_stable else 1.3)
+            line.set_gid("stable" if is_stable else "unstable")
+        handles.append(Line2D([], [], color=colour, label=f"branch {branch} (from "
+                              f"{v[0]:.2f} m/s)"))
+    kinds = table["kind"].fillna("").astype(str).to_numpy()
+    for kind, (marker, colour, label) in _MARKERS.items():
+        where = kinds == kind
+        if where.any():
+            points, = ax.plot(table["speed"].to_numpy(float)[where],
+                              1000.0 * table["amplitude"].to_numpy(float)[where], marker,
+                              color=colour, markeredgecolor="k", markersize=8, linestyle="",
+                              zorder=5)
+            points.set_gid(kind)
+            handles.append(Line2D([], [], marker=marker, color=colour, markeredgecolor="k",
+                                  markersize=7, linestyle="", label=label))
+    handles += [Line2D([], [], color="0.3", linestyle="-", linewidth=2.0, label="stable cycles"),
+                Line2D([], [], color="0.3", linestyle="--", linewidth=1.3,
+                       label="unstable cycles")]
+    frame = None
+    if ramp is not None:
+        frame = ramp if isinstance(ramp, pd.DataFrame) else ramp.to_pandas()
+        line, = ax.plot(frame["speed"].to_numpy(float),
+                        1000.0 * frame["amplitude_w1"].to_numpy(float), color="0.55",
+                        linewidth=0.9, alpha=0.9, zorder=1)
+        line.set_gid("ramp")
+        handles.append(Line2D([], [], color="0.55", linewidth=0.9, label="ramp-down: "
+                              "amplitude of y_w1"))
+    for value, gid, colour, style, text in (
+            (linear, "linear_speed", "crimson", ":", "linear critical speed"),
+            (speed, "nonlinear_speed", "tab:green", "-.", "nonlinear critical speed")):
+        if value is not None:
+            line = ax.axvline(value, color=colour, linestyle=style, linewidth=1.2, zorder=2)
+            line.set_gid(gid)
+            handles.append(Line2D([], [], color=colour, linestyle=style,
+                                  label=f"{text} {_speed_text(value)}"))
+    if not len(table):
+        ax.text(0.5, 0.5, "no branch of limit cycles found", transform=ax.transAxes,
+                ha="center", va="center")
+    else:
+        _limits(ax, table, [s for s in (linear, speed) if s is not None], frame)
+    ax.set_xlabel("speed [m/s]")
+    ax.set_ylabel("amplitude of y_w1 [mm]")
+    title = f"{vehicle}: limit cycles" if vehicle else "limit cycles"
+    if linear is not None and speed is not None:
+        title += f", nonlinear critical speed {linear - speed:.2f} m/s below the linear one"
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    return fig
+
+
+def _limits(ax, table, speeds, ramp):
+    """Axis limits around the branches, the critical speeds and the ramp."""
+    v = [table["speed"].to_numpy(float), speeds]
+    a = [table["amplitude"].to_numpy(float)]
+    if ramp is not None:
+        v.append(ramp["speed"].to_numpy(float))
+        a.append(ramp["amplitude_w1"].to_numpy(float))
+    v, a = np.concatenate(v), np.concatenate(a)
+    low, high = float(np.nanmin(v)), float(np.nanmax(v))
+    pad = 0.05 * (high - low) if high > low else 1.0
+    ax.set_xlim(low - pad, high + pad)
+    top = 1000.0 * float(np.nanmax(a))
+    ax.set_ylim(0.0, 1.12 * top if top > 0 else 1.0)
