@@ -33,7 +33,7 @@ def main():
     cycles = result.cycles
     folds = cycles.table[cycles.table["kind"] == "fold"]
     print(result)
-    print(f"  folds on the branch [m/s]: "
+    print("  folds on the branch [m/s]: "
           + ", ".join(f"{v:.3f}" for v in folds["speed"]))
     print(f"  points {len(cycles)}, right-hand-side evaluations {cycles.evaluations} "
           f"(of {2 * 34 + 5} states at once), largest |trivial multiplier - 1| "
