@@ -80,31 +80,7 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
     if speed is None and stable.any():
         speed = float(table["speed"].to_numpy(float)[stable].min())
     fig, ax = figure_and_axes(ax, (9.5, 5.5))
-    colours = [f"C{k % 10}" for k in range(10)]
-    handles = []
-    for k, (branch, rows) in enumerate(table.groupby("branch", sort=True)):
-        v = rows["speed"].to_numpy(float)
-        a = 1000.0 * rows["amplitude"].to_numpy(float)
-        flags = stable[rows.index.to_numpy()]
-        colour = colours[k % len(colours)]
-        for start, stop, is_stable in _runs(flags):
-            line, = ax.plot(v[start:stop + 1], a[start:stop + 1], color=colour,
-                            linestyle="-" if is_stable else "--",
-                            linewidth=2.0 if is_stable else 1.3)
-            line.set_gid("stable" if is_stable else "unstable")
-        handles.append(Line2D([], [], color=colour, label=f"branch {branch} (from "
-                              f"{v[0]:.2f} m/s)"))
-    kinds = table["kind"].fillna("").astype(str).to_numpy()
-    for kind, (marker, colour, label) in _MARKERS.items():
-        where = kinds == kind
-        if where.any():
-            points, = ax.plot(table["speed"].to_numpy(float)[where],
-                              1000.0 * table["amplitude"].to_numpy(float)[where], marker,
-                              color=colour, markeredgecolor="k", markersize=8, linestyle="",
-                              zorder=5)
-            points.set_gid(kind)
-            handles.append(Line2D([], [], marker=marker, color=colour, markeredgecolor="k",
-                                  markersize=7, linestyle="", label=label))
+    handles = _branches(ax, table, stable)
     handles += [Line2D([], [], color="0.3", linestyle="-", linewidth=2.0, label="stable cycles"),
                 Line2D([], [], color="0.3", linestyle="--", linewidth=1.3,
                        label="unstable cycles")]
@@ -130,6 +106,7 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
                 ha="center", va="center")
     else:
         _limits(ax, table, [s for s in (linear, speed) if s is not None], frame)
+        _zoom(ax, table, stable, [(linear, "crimson", ":"), (speed, "tab:green", "-.")])
     ax.set_xlabel("speed [m/s]")
     ax.set_ylabel("amplitude of y_w1 [mm]")
     title = f"{vehicle}: limit cycles" if vehicle else "limit cycles"
@@ -139,6 +116,72 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
     ax.grid(True, alpha=0.3)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     return fig
+
+
+def _branches(ax, table, stable):
+    """Draw each branch (stable runs solid, unstable dashed) and its special points; the
+    legend's handles."""
+    handles = []
+    for k, (branch, rows) in enumerate(table.groupby("branch", sort=True)):
+        v = rows["speed"].to_numpy(float)
+        a = 1000.0 * rows["amplitude"].to_numpy(float)
+        colour = f"C{k % 10}"
+        for start, stop, is_stable in _runs(stable[rows.index.to_numpy()]):
+            line, = ax.plot(v[start:stop + 1], a[start:stop + 1], color=colour,
+                            linestyle="-" if is_stable else "--",
+                            linewidth=2.0 if is_stable else 1.3)
+            line.set_gid("stable" if is_stable else "unstable")
+        handles.append(Line2D([], [], color=colour, label=f"branch {branch} (from "
+                              f"{v[0]:.2f} m/s)"))
+    kinds = table["kind"].fillna("").astype(str).to_numpy()
+    for kind, (marker, colour, label) in _MARKERS.items():
+        where = kinds == kind
+        if where.any():
+            points, = ax.plot(table["speed"].to_numpy(float)[where],
+                              1000.0 * table["amplitude"].to_numpy(float)[where], marker,
+                              color=colour, markeredgecolor="k", markersize=8, linestyle="",
+                              zorder=5)
+            points.set_gid(kind)
+            handles.append(Line2D([], [], marker=marker, color=colour, markeredgecolor="k",
+                                  markersize=7, linestyle="", label=label))
+    return handles
+
+
+#: The folds are shown enlarged when they fill less than this share of the speed axis.
+_ZOOM = 0.2
+
+
+def _zoom(ax, table, stable, speeds):
+    """An enlarged view of the folds when they crowd a corner of the diagram (a flange's
+    contacts fold a branch many times within a fraction of 1 m/s), in the quarter of the axes
+    that the branches leave emptiest."""
+    folds = table[table["kind"].fillna("").astype(str) == "fold"]
+    if len(folds) < 2:
+        return
+    low, high = ax.get_xlim()
+    v_low, v_high = folds["speed"].min(), folds["speed"].max()
+    if v_high - v_low >= _ZOOM * (high - low):
+        return
+    a_low, a_high = 1000.0 * folds["amplitude"].min(), 1000.0 * folds["amplitude"].max()
+    pad_v, pad_a = max(0.15 * (v_high - v_low), 0.02), max(0.15 * (a_high - a_low), 0.05)
+    # the quarter of the axes with fewest points of the branches
+    points = ax.transAxes.inverted().transform(ax.transData.transform(np.column_stack(
+        [table["speed"].to_numpy(float), 1000.0 * table["amplitude"].to_numpy(float)])))
+    corners = [(0.5, 0.05), (0.05, 0.05), (0.5, 0.45), (0.05, 0.45)]
+    counts = [np.sum((points[:, 0] >= x) & (points[:, 0] <= x + 0.45) & (points[:, 1] >= y)
+                     & (points[:, 1] <= y + 0.45)) for x, y in corners]
+    x, y = corners[int(np.argmin(counts))]
+    inset = ax.inset_axes([x, y, 0.45, 0.45])
+    _branches(inset, table, stable)
+    for value, colour, style in speeds:
+        if value is not None:
+            inset.axvline(value, color=colour, linestyle=style, linewidth=1.2)
+    inset.set_xlim(v_low - pad_v, v_high + pad_v)
+    inset.set_ylim(a_low - pad_a, a_high + pad_a)
+    inset.tick_params(labelsize=7)
+    inset.grid(True, alpha=0.3)
+    inset.set_title("the folds, enlarged", fontsize=7)
+    ax.indicate_inset_zoom(inset, edgecolor="0.4")
 
 
 def _limits(ax, table, speeds, ramp):

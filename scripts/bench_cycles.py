@@ -10,7 +10,7 @@ minute on a 2-core machine; the CPU time is the one to compare on a shared machi
 right-hand-side evaluations and the branch's stop reason; ``--plot PATH`` writes the
 bifurcation diagram.
 
-Run: ``python scripts/bench_cycles.py [--plot bifurcation.png]``.
+Run: ``python scripts/bench_cycles.py [--plot bifurcation.png] [--csv cycles.csv]``.
 """
 
 import argparse
@@ -26,6 +26,7 @@ SETTINGS = dict(friction=0.3, flange_clearance=0.0091, flange_stiffness=1.46e7,
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--plot", help="write the bifurcation diagram to this PNG")
+    parser.add_argument("--csv", help="write the branch's table to this CSV file")
     args = parser.parse_args()
     wall, cpu = time.perf_counter(), time.process_time()
     result = nonlinear_critical_speed("seed", **SETTINGS)
@@ -43,6 +44,9 @@ def main():
     if args.plot:
         _files.save_figure(result.plot(), args.plot)
         print(f"wrote {args.plot}")
+    if args.csv:
+        _files.write_csv(cycles.to_pandas(), args.csv, index=False)
+        print(f"wrote {args.csv}")
 
 
 if __name__ == "__main__":
