@@ -138,6 +138,16 @@ def test_the_nonlinear_critical_speed_is_the_fold(cycles, wheelset):
     assert isinstance(result.cycles, LimitCycles) and result.cycles.v_max == 134.0
 
 
+def test_a_branch_stops_where_a_wheelset_would_climb_its_flange(wheelset):
+    """A soft flange lets the cycles grow past clearance + defaults["nonlinear.derailment"]:
+    the branch stops there, its last point inside."""
+    soft = dict(FLANGE, flange_stiffness=3e5)
+    cycles = limit_cycles(wheelset, 100.0, 150.0, **soft)
+    limit = 0.0091 + railss.defaults["nonlinear.derailment"]
+    assert cycles.stopped == (f"derailment (amplitude beyond {1000 * limit:.1f} mm)",)
+    assert 0.8 * limit < cycles.table["amplitude"].max() <= limit
+
+
 def test_a_linear_system_has_no_branch():
     """Linear creep, uniform geometry and the flange out of reach: the cycles at the Hopf
     speed are a continuum, not a branch, and limit_cycles says so."""
