@@ -6,18 +6,19 @@ A periodic solution ``x(t + T) = x(t)`` of ``x' = f(x, 0, v)`` (a perfect track)
     F(x0, T, v) = phi(T, x0; v) - x0
 
 (``phi`` the flow) with a phase condition ``f_ref . (x0 - x_ref) = 0`` (the orbit's start on the
-hyperplane through the previous orbit's start, normal to its velocity there). Pseudo-arclength
+plane through the previous orbit's start, normal to its velocity there). Pseudo-arclength
 continuation adds ``tau . (z - z_prev) = ds`` for ``z = (x0, T, v)`` and the branch's unit
 tangent ``tau`` (in the metric of :class:`_Scale`), and solves the ``N + 2`` equations by
 Newton's method. The Jacobian's block ``d phi / d x0`` is the monodromy matrix, whose
 eigenvalues, less the trivial one (``f(x0)`` is an eigenvector with eigenvalue 1), are the
 Floquet multipliers.
 
-The monodromy comes from finite differences of ``N + 1`` neighbouring trajectories integrated
-with the orbit in one ``solve_ivp`` call: the model's right-hand side takes many states at once,
-so the ``N + 2`` trajectories cost about 1.6 times one, and the shared steps make the
-differences those of one discrete map, consistent with the residual Newton drives to zero
-(docs/limit_cycles.md "Method" gives the measurements against the variational equations).
+The monodromy comes from central differences of ``2 N + 4`` neighbouring trajectories
+integrated with the orbit (:class:`_Shooting`): the model's right-hand side takes many states
+at once, so they cost about 1.6 times the orbit alone; they share a time grid frozen for each
+point, so that the differences are those of one map, and each ends its steps exactly where it
+meets a flange (the flange force is only continuous there). The trivial multiplier checks the
+monodromy's accuracy, and the grid is refined where it is not met.
 """
 
 import dataclasses
@@ -74,14 +75,13 @@ CORNER_STEP = 0.05
 JUMP = 3.0
 #: A fold's speed is refined until its error estimate is below this [m/s].
 FOLD_TOL = 5e-3
-#: The tolerance of the time grid, relative to each state's largest value on the orbit: the
-#: trivial multiplier stays within 1e-6 of 1 (at 1e-7 it does not near a flange's grazing,
-#: where the contact lasts a few steps).
-RTOL = 1e-8
+#: The tolerance of the time grid, relative to each state's largest value on the orbit (the
+#: monodromy's accuracy is checked by the trivial multiplier: TRIVIAL_TOL).
+RTOL = 1e-7
 ATOL = 1e-13
 #: A point whose trivial multiplier is further from 1 than this is converged again on a grid
 #: of twice as many steps (the multiplier is the monodromy's accuracy check).
-TRIVIAL_TOL = 1e-7
+TRIVIAL_TOL = 5e-7
 #: The longest step times the fastest pole's modulus: inside Dormand-Prince's stability
 #: region (-3.3 on the real axis).
 STABILITY = 2.5
