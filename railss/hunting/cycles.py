@@ -849,9 +849,9 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
 
     Examples
     --------
-    >>> import railss
-    >>> cycles = railss.limit_cycles("seed", 50.0, 70.0, friction=0.3, creep_law="linear",
-    ...                              flange_clearance=1.0, flange_stiffness=1.46e7)
+    >>> from railss.hunting import limit_cycles
+    >>> cycles = limit_cycles("seed", 50.0, 70.0, friction=0.3, creep_law="linear",
+    ...                       flange_clearance=1.0, flange_stiffness=1.46e7)
     >>> cycles.status, len(cycles)
     ('no branch found', 0)
     """
