@@ -1,13 +1,204 @@
-"""Figures of the nonlinear hunting results (the plots layer: they compute nothing)."""
+"""Plots of the nonlinear hunting analyses: the ramp-down and the bifurcation diagram of the
+limit cycles.
+
+Compute, then plot: the functions take the results of :mod:`railss.hunting` (or a
+:class:`~railss.hunting.cycles.LimitCycles` table's ``to_pandas()`` read back from a CSV file:
+its context is in constant columns) and computes nothing a user could not get from that API;
+each takes ``ax=`` and returns its matplotlib Figure.
+"""
 
 import math
 
+import numpy as np
 import pandas as pd
+from matplotlib.lines import Line2D
 
 from ._plotting import figure_and_axes
 from ._results import context_value
 
-__all__ = ["ramp_down_plot"]
+__all__ = ["bifurcation_plot", "ramp_down_plot"]
+
+KMH = 3.6  # km/h per m/s
+_MARKERS = {"hopf": ("o", "white", "Hopf point"), "fold": ("D", "gold", "fold"),
+            "period-doubling": ("s", "tab:purple", "period doubling"),
+            "torus": ("^", "tab:cyan", "torus (Neimark-Sacker)")}
+
+
+def _speed_text(speed):
+    return f"{speed:.2f} m/s ({speed * KMH:.1f} km/h)"
+
+
+def _runs(stable):
+    """Index ranges ``(start, stop)`` (inclusive ends, shared at the changes) of the runs of
+    one stability along a branch's points, so that solid and dashed pieces meet."""
+    runs, start = [], 0
+    for k in range(1, len(stable) + 1):
+        if k == len(stable) or stable[k] != stable[start]:
+            runs.append((start, min(k, len(stable) - 1), bool(stable[start])))
+            start = k
+    return runs
+
+
+def bifurcation_plot(cycles, ramp=None, ax=None):
+    """The bifurcation diagram: each branch's cycle amplitude against speed, stable solid,
+    unstable dashed, its Hopf and fold points (and any period doubling or torus) marked, the
+    linear and nonlinear critical speeds drawn as vertical lines, and a ramp-down over it.
+
+    Parameters
+    ----------
+    cycles : LimitCycles, NonlinearCriticalSpeed or pandas.DataFrame
+        From :func:`railss.limit_cycles` or :func:`railss.nonlinear_critical_speed`, or the
+        cycles' ``to_pandas()`` read back from a file (``vehicle`` and ``linear_speed`` [m/s]
+        from its constant columns). The nonlinear critical speed is a
+        NonlinearCriticalSpeed's, else the lowest speed of a stable cycle in the table.
+    ramp : RampDown or pandas.DataFrame, optional
+        A :func:`railss.ramp_down` (its ``to_pandas()`` columns ``speed`` [m/s] and
+        ``amplitude_w1`` [m]), drawn over the branches.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The branches' lines have gid ``"stable"`` or ``"unstable"`` (x: speed [m/s], y:
+        amplitude [mm]), the markers gid ``"hopf"``, ``"fold"`` ..., the critical speeds'
+        lines ``"linear_speed"`` and ``"nonlinear_speed"``, the ramp ``"ramp"``.
+    """
+    speed = context_value(cycles, "speed") if hasattr(cycles, "cycles") else None
+    if hasattr(cycles, "cycles"):  # a NonlinearCriticalSpeed
+        cycles = cycles.cycles
+    table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
+        drop=True)
+    needed = {"branch", "speed", "amplitude", "stable", "kind"}
+    if not needed <= set(table.columns):
+        raise ValueError("bifurcation_plot: give railss.limit_cycles's result, "
+                         "railss.nonlinear_critical_speed's or the cycles' to_pandas(); got a "
+                         f"table with columns {list(table.columns)}")
+    vehicle = context_value(table, "vehicle", "")
+    linear = context_value(table, "linear_speed")
+    linear = None if linear is None or not math.isfinite(float(linear)) else float(linear)
+    stable = table["stable"].astype(str).str.lower().isin(("true", "1")).to_numpy()
+    if speed is None and stable.any():
+        speed = float(table["speed"].to_numpy(float)[stable].min())
+    fig, ax = figure_and_axes(ax, (9.5, 5.5))
+    handles = _branches(ax, table, stable)
+    handles += [Line2D([], [], color="0.3", linestyle="-", linewidth=2.0, label="stable cycles"),
+                Line2D([], [], color="0.3", linestyle="--", linewidth=1.3,
+                       label="unstable cycles")]
+    frame = None
+    if ramp is not None:
+        frame = ramp if isinstance(ramp, pd.DataFrame) else ramp.to_pandas()
+        line, = ax.plot(frame["speed"].to_numpy(float),
+                        1000.0 * frame["amplitude_w1"].to_numpy(float), color="0.55",
+                        linewidth=0.9, alpha=0.9, zorder=1)
+        line.set_gid("ramp")
+        handles.append(Line2D([], [], color="0.55", linewidth=0.9, label="ramp-down: "
+                              "amplitude of y_w1"))
+    for value, gid, colour, style, text in (
+            (linear, "linear_speed", "crimson", ":", "linear critical speed"),
+            (speed, "nonlinear_speed", "tab:green", "-.", "nonlinear critical speed")):
+        if value is not None:
+            line = ax.axvline(value, color=colour, linestyle=style, linewidth=1.2, zorder=2)
+            line.set_gid(gid)
+            handles.append(Line2D([], [], color=colour, linestyle=style,
+                                  label=f"{text} {_speed_text(value)}"))
+    if not len(table):
+        ax.text(0.5, 0.5, "no branch of limit cycles found", transform=ax.transAxes,
+                ha="center", va="center")
+    else:
+        _limits(ax, table, [s for s in (linear, speed) if s is not None], frame)
+        _zoom(ax, table, stable, [(linear, "crimson", ":"), (speed, "tab:green", "-.")])
+    ax.set_xlabel("speed [m/s]")
+    ax.set_ylabel("amplitude of y_w1 [mm]")
+    title = f"{vehicle}: limit cycles" if vehicle else "limit cycles"
+    if linear is not None and speed is not None:
+        title += f", nonlinear critical speed {linear - speed:.2f} m/s below the linear one"
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    return fig
+
+
+def _branches(ax, table, stable):
+    """Draw each branch (stable runs solid, unstable dashed) and its special points; the
+    legend's handles."""
+    handles = []
+    for k, (branch, rows) in enumerate(table.groupby("branch", sort=True)):
+        v = rows["speed"].to_numpy(float)
+        a = 1000.0 * rows["amplitude"].to_numpy(float)
+        colour = f"C{k % 10}"
+        for start, stop, is_stable in _runs(stable[rows.index.to_numpy()]):
+            line, = ax.plot(v[start:stop + 1], a[start:stop + 1], color=colour,
+                            linestyle="-" if is_stable else "--",
+                            linewidth=2.0 if is_stable else 1.3)
+            line.set_gid("stable" if is_stable else "unstable")
+        handles.append(Line2D([], [], color=colour, label=f"branch {branch} (from "
+                              f"{v[0]:.2f} m/s)"))
+    kinds = table["kind"].fillna("").astype(str).to_numpy()
+    for kind, (marker, colour, label) in _MARKERS.items():
+        where = kinds == kind
+        if where.any():
+            points, = ax.plot(table["speed"].to_numpy(float)[where],
+                              1000.0 * table["amplitude"].to_numpy(float)[where], marker,
+                              color=colour, markeredgecolor="k", markersize=8, linestyle="",
+                              zorder=5)
+            points.set_gid(kind)
+            handles.append(Line2D([], [], marker=marker, color=colour, markeredgecolor="k",
+                                  markersize=7, linestyle="", label=label))
+    return handles
+
+
+#: The folds are shown enlarged when they fill less than this share of the speed axis.
+_ZOOM = 0.2
+
+
+def _zoom(ax, table, stable, speeds):
+    """An enlarged view of the folds when they crowd a corner of the diagram (a flange's
+    contacts fold a branch many times within a fraction of 1 m/s), in the quarter of the axes
+    that the branches leave emptiest."""
+    folds = table[table["kind"].fillna("").astype(str) == "fold"]
+    if len(folds) < 2:
+        return
+    low, high = ax.get_xlim()
+    v_low, v_high = folds["speed"].min(), folds["speed"].max()
+    if v_high - v_low >= _ZOOM * (high - low):
+        return
+    a_low, a_high = 1000.0 * folds["amplitude"].min(), 1000.0 * folds["amplitude"].max()
+    pad_v, pad_a = max(0.15 * (v_high - v_low), 0.02), max(0.15 * (a_high - a_low), 0.05)
+    # the quarter of the axes with fewest points of the branches
+    points = ax.transAxes.inverted().transform(ax.transData.transform(np.column_stack(
+        [table["speed"].to_numpy(float), 1000.0 * table["amplitude"].to_numpy(float)])))
+    corners = [(0.5, 0.05), (0.05, 0.05), (0.5, 0.45), (0.05, 0.45)]
+    counts = [np.sum((points[:, 0] >= x) & (points[:, 0] <= x + 0.45) & (points[:, 1] >= y)
+                     & (points[:, 1] <= y + 0.45)) for x, y in corners]
+    x, y = corners[int(np.argmin(counts))]
+    inset = ax.inset_axes([x, y, 0.45, 0.45])
+    _branches(inset, table, stable)
+    for value, colour, style in speeds:
+        if value is not None:
+            inset.axvline(value, color=colour, linestyle=style, linewidth=1.2)
+    inset.set_xlim(v_low - pad_v, v_high + pad_v)
+    inset.set_ylim(a_low - pad_a, a_high + pad_a)
+    inset.tick_params(labelsize=7)
+    inset.grid(True, alpha=0.3)
+    inset.set_title("the folds, enlarged", fontsize=7)
+    ax.indicate_inset_zoom(inset, edgecolor="0.4")
+
+
+def _limits(ax, table, speeds, ramp):
+    """Axis limits around the branches, the critical speeds and the ramp."""
+    v = [table["speed"].to_numpy(float), speeds]
+    a = [table["amplitude"].to_numpy(float)]
+    if ramp is not None:
+        v.append(ramp["speed"].to_numpy(float))
+        a.append(ramp["amplitude_w1"].to_numpy(float))
+    v, a = np.concatenate(v), np.concatenate(a)
+    low, high = float(np.nanmin(v)), float(np.nanmax(v))
+    pad = 0.05 * (high - low) if high > low else 1.0
+    ax.set_xlim(low - pad, high + pad)
+    top = 1000.0 * float(np.nanmax(a))
+    ax.set_ylim(0.0, 1.12 * top if top > 0 else 1.0)
+
 
 
 def ramp_down_plot(ramp, ax=None):

@@ -948,10 +948,7 @@ def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=
     if stop is not None and not callable(stop):
         raise ValueError(f"stop must be a function stop(times, states) -> bool, got "
                          f"{_validate.show(stop)}")
-    margin = _validate.number(defaults["nonlinear.derailment"], 'defaults["nonlinear.derailment"]',
-                              "m", positive=True)
-    clearance = model.law.flange_clearance
-    limit = clearance + margin if math.isfinite(clearance) else _NO_RAIL
+    limit, margin = derailment_limit(model)
     try:
         states, k = _integrate(model, t, signals, x0, method, rtol, atol, progress=progress,
                                stop=stop, limit=limit,
@@ -970,7 +967,19 @@ def simulate_nonlinear(vehicle, v, profile, duration, initial_state=None, *, dt=
 
 
 #: Without a flange in reach, a wheelset this far from the track centre line [m] has left it.
-_NO_RAIL = 0.1
+NO_RAIL = 0.1
+
+
+def derailment_limit(model):
+    """The lateral offset from the track centre line [m] beyond which a wheelset of ``model``
+    (a :class:`~railss.model.nonlinear_system.NonlinearModel`) has left the rail, and the
+    margin [m] beyond the flange clearance it allows (``defaults["nonlinear.derailment"]``):
+    the clearance plus that margin, or :data:`NO_RAIL` with no flange in reach
+    (docs/nonlinear.md "Simulation")."""
+    margin = _validate.number(defaults["nonlinear.derailment"], 'defaults["nonlinear.derailment"]',
+                              "m", positive=True)
+    clearance = model.law.flange_clearance
+    return (clearance + margin if math.isfinite(clearance) else NO_RAIL), margin
 
 
 def _derailment(model, derailed, signals, t, speed, x_start, margin):
@@ -987,7 +996,7 @@ def _derailment(model, derailed, signals, t, speed, x_start, margin):
     clearance = model.law.flange_clearance
     where = (f"beyond its flange clearance {1000 * clearance:.1f} mm by more than "
              f"{1000 * margin:.0f} mm" if math.isfinite(clearance)
-             else f"more than {1000 * _NO_RAIL:.0f} mm, with no flange in reach")
+             else f"more than {1000 * NO_RAIL:.0f} mm, with no flange in reach")
     return DerailmentError(
         f"derailment: wheelset {wheelset} is {1000 * offsets[i]:.1f} mm from the track "
         f"centre line at t = {time:.3f} s (x = {distance:.1f} m, v = {v:.4g} m/s), "
