@@ -149,15 +149,15 @@ def test_a_branch_stops_where_a_wheelset_would_climb_its_flange(wheelset):
 
 
 def test_a_linear_system_has_no_branch():
-    """Linear creep, uniform geometry and the flange out of reach: the cycles at the Hopf
+    """Linear creep, uniform geometry and no flange (clearance inf): the cycles at the Hopf
     speed are a continuum, not a branch, and limit_cycles says so."""
-    cycles = limit_cycles("seed", 50.0, 70.0, creep_law="linear", flange_clearance=1.0,
+    cycles = limit_cycles("seed", 50.0, 70.0, creep_law="linear", flange_clearance=math.inf,
                           flange_stiffness=1.46e7)
     assert cycles.status == "no branch found" and len(cycles) == 0
     assert "linear" in cycles.stopped[0]
     assert "amplitude_w4" in cycles.table.columns and len(cycles.to_pandas()) == 0
     result = nonlinear_critical_speed("seed", v_max=70.0, creep_law="linear",
-                                      flange_clearance=1.0, flange_stiffness=1.46e7)
+                                      flange_clearance=math.inf, flange_stiffness=1.46e7)
     assert result.status == "no branch found" and result.speed is None
     assert math.isnan(result.to_pandas()["speed"].iloc[0])
 
