@@ -75,12 +75,27 @@ def _critical_speed_text(vehicle, result):
 def _cmd_critical_speed(args):
     from .stability import critical_speed
     vehicle = load_vehicle(args.vehicle)
+    if args.nonlinear:
+        return _nonlinear_critical_speed(vehicle, args)
     result = critical_speed(vehicle, v_min=args.v_min, v_max=args.v_max, tol=args.tol,
                             method=args.method)
     if args.json:
         _print_json({"vehicle": vehicle.name, **result.to_dict()})
     else:
         print(_critical_speed_text(vehicle, result))
+    return 0
+
+
+def _nonlinear_critical_speed(vehicle, args):
+    """``railss critical-speed --nonlinear``: the lowest speed of a stable cycle."""
+    from .hunting import nonlinear_critical_speed
+    result = nonlinear_critical_speed(vehicle, method=args.nonlinear,
+                                      progress=False if args.quiet else None,
+                                      **_wheel_rail(args))
+    if args.json:
+        _print_json({"vehicle": vehicle.name, **result.to_dict()})
+    else:
+        print(f"{vehicle.name}: {result}")
     return 0
 
 
@@ -378,6 +393,14 @@ def build_parser():
                         "eigenproblem); grid: a faster search that can miss an interval "
                         "narrower than its step (default: exact for vehicles of up to "
                         f"{defaults['critical_speed.exact_max_states']} states)")
+    p.add_argument("--nonlinear", nargs="?", const="continuation",
+                   choices=("continuation", "ramp-down"),
+                   help="the nonlinear critical speed instead (docs/nonlinear.md): the lowest "
+                        "speed of a stable hunting cycle, by continuation of the cycles from "
+                        "the Hopf points (default) or by a ramp-down")
+    p.add_argument("--quiet", "-q", action="store_true",
+                   help="no progress bar on stderr (--nonlinear)")
+    _add_wheel_rail(p)
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.set_defaults(run=_cmd_critical_speed)
 
@@ -514,6 +537,7 @@ def build_parser():
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
     p.set_defaults(run=_cmd_study)
     _add_ramp_down(commands)
+    _add_bifurcation(commands)
     return parser
 
 
@@ -562,6 +586,37 @@ def _cmd_ramp_down(args):
         print(f"{ramp.vehicle}: no hunting at {ramp.v_start:.1f} m/s: the disturbance died "
               f"out before the ramp (give a higher --v-start or a larger --disturbance)")
     return 0
+
+
+def _cmd_bifurcation(args):
+    from .hunting import limit_cycles
+    cycles = limit_cycles(load_vehicle(args.vehicle), v_min=args.v_min, v_max=args.v_max,
+                          progress=False if args.quiet else None, **_wheel_rail(args))
+    if args.csv:
+        _files.write_csv(cycles.to_pandas(), args.csv, index=False)
+    if args.plot:
+        _save(cycles.plot(), args.plot)
+    if args.json:
+        _print_json(cycles.to_dict())
+    else:
+        print(f"{cycles.vehicle}: {cycles.summary()}")
+    return 0
+
+
+def _add_bifurcation(commands):
+    p = commands.add_parser(
+        "bifurcation", help="the nonlinear vehicle's branches of hunting cycles",
+        description="Periodic solutions of the nonlinear vehicle continued in speed from every "
+                    "Hopf point of the linear model: the bifurcation diagram, the folds, the "
+                    "nonlinear critical speed (docs/nonlinear.md).")
+    _add_vehicle(p)
+    _add_speed_range(p, defaults["critical_speed.v_min"], defaults["critical_speed.v_max"])
+    _add_wheel_rail(p)
+    p.add_argument("--json", action="store_true", help="print the branches' summary as JSON")
+    p.add_argument("--csv", metavar="FILE.csv", help="write the points of every branch")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the bifurcation diagram")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(run=_cmd_bifurcation, outputs=(("csv", "file"), ("plot", "figure")))
 
 
 def _add_ramp_down(commands):

@@ -89,6 +89,15 @@ class NonlinearCriticalSpeed:
         return table.astype({key: float for key in ("speed", "linear_speed", "gap",
                                                     "amplitude", "frequency")})
 
+    def to_dict(self):
+        """The result as plain values, JSON-ready (unknowns as None): the columns of
+        :meth:`to_pandas`."""
+        def plain(value):
+            value = value.item() if hasattr(value, "item") else value  # numpy to Python
+            return None if isinstance(value, float) and not math.isfinite(value) else value
+
+        return {key: plain(value) for key, value in self.to_pandas().iloc[0].items()}
+
     def plot(self, **kwargs):
         """The bifurcation diagram with both critical speeds,
         :func:`railss.hunting_plot.bifurcation_plot` (continuation only); returns its

@@ -782,6 +782,50 @@ class LimitCycles(ResultTable):
                                   initial_state=self.states[i], dt=period / SAMPLES,
                                   rtol=ORBIT_RTOL, atol=ATOL, method="DOP853", **self.settings)
 
+    @property
+    def lowest_stable_speed(self):
+        """The lowest speed of a stable cycle on the branches [m/s] (the nonlinear critical
+        speed, :func:`railss.nonlinear_critical_speed`), None with no stable cycle."""
+        stable = self.table[self.table["stable"]]
+        return float(stable["speed"].min()) if len(stable) else None
+
+    def to_dict(self):
+        """The branches in brief, JSON-ready (NaN and infinity as None): the context, the
+        status, the lowest stable speed [m/s] and per branch its Hopf speed [m/s] and kind,
+        points, folds' speeds [m/s] and why it stopped."""
+        def plain(value):
+            if isinstance(value, (float, np.floating)):
+                return float(value) if math.isfinite(value) else None
+            return value
+
+        branches = []
+        for k, (branch, rows) in enumerate(self.table.groupby("branch", sort=True)):
+            folds = rows[rows["kind"] == "fold"]["speed"]
+            branches.append({"branch": int(branch), "hopf_speed": float(rows["speed"].iloc[0]),
+                             "hopf": self.hopf[k] if k < len(self.hopf) else None,
+                             "points": len(rows), "folds": [float(v) for v in folds],
+                             "stopped": self.stopped[k] if k < len(self.stopped) else None})
+        return {**{key: plain(getattr(self, key)) for key in self.CONTEXT},
+                "status": self.status, "lowest_stable_speed": self.lowest_stable_speed,
+                "branches": branches, "stopped": list(self.stopped)}
+
+    def summary(self):
+        """The branches in words, one line each."""
+        if self.status == NO_BRANCH:
+            return "; ".join(self.stopped)
+        lines = []
+        for entry in self.to_dict()["branches"]:
+            folds = entry["folds"]
+            lines.append(
+                f"branch {entry['branch']}: {entry['hopf'] or ''} Hopf at "
+                f"{entry['hopf_speed']:.2f} m/s, {entry['points']} points"
+                + (f", folds at {', '.join(f'{v:.2f}' for v in folds)} m/s" if folds else "")
+                + f"; {entry['stopped']}")
+        lowest = self.lowest_stable_speed
+        lines.append("lowest stable cycle: " + (f"{lowest:.2f} m/s ({lowest * 3.6:.1f} km/h)"
+                                                if lowest is not None else "none"))
+        return "\n".join(lines)
+
     def plot(self, **kwargs):
         """The bifurcation diagram, :func:`railss.hunting_plot.bifurcation_plot`; returns its
         Figure."""
