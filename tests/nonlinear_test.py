@@ -72,6 +72,36 @@ def _compare(system, linear, v):
         assert _relative(a, b) < 1e-8
 
 
+@pytest.mark.parametrize("vehicle, settings", [
+    ("seed", dict(FLANGE, creep_law="johnson-vermeulen")),
+    ("seed", dict(FLANGE, creep_law="polach", flange_clearance=0.004)),
+    ("seed", dict(creep_law="linear", friction=None, flange_clearance=math.inf,
+                  flange_stiffness=0.0)),
+    ("manchester", None)])  # its contact table: PCHIP pieces and their linear continuation
+def test_the_compiled_right_hand_side_is_the_numpy_force_law(vehicle, settings):
+    """rhs (compiled) against output (the numpy law): velocities and accelerations, for many
+    states at once with their own speeds and track, one state, and a track for all."""
+    model = (nonlinear_model(vehicle, **settings) if settings is not None
+             else railss.nonlinear_system(vehicle).model)  # the file's [wheel_rail]
+    n, rng = model.n, np.random.default_rng(7)
+    x = rng.normal(size=(len(model.states), 12)) * 4e-3
+    x[model.lateral] *= 3.0  # many beyond the flange clearance, and beyond a table's tread
+    eta = rng.normal(size=(len(model.inputs), 12)) * 1e-3
+    v = rng.uniform(20.0, 90.0, 12)
+    rates = model.rhs(x, eta, v)
+    reference = model.output(x, eta, v)
+    np.testing.assert_allclose(rates[:n], x[n:2 * n], rtol=0, atol=0)
+    scale = np.abs(reference[len(model.states):len(model.states) + n]).max()
+    np.testing.assert_allclose(rates[n:2 * n], reference[len(model.states):len(model.states) + n],
+                               rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(model.rhs(x[:, 3], eta[:, 3], v[3]), rates[:, 3], rtol=1e-14,
+                               atol=1e-14 * scale)
+    np.testing.assert_array_equal(model.rhs(x, eta[:, 0], 50.0),
+                                  model.rhs(x, np.repeat(eta[:, :1], 12, axis=1),
+                                            np.full(12, 50.0)))
+
+
+
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("vehicle", [SEED, MAXWELL, GRAVITY], ids=["seed", "maxwell", "c_g"])
 def test_linearize_is_the_linear_model(vehicle, law):

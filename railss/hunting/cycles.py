@@ -26,12 +26,14 @@ import functools
 import math
 import typing
 
+import numba
 import numpy as np
 import pandas as pd
 from scipy import linalg
 
 from .. import _progress, _validate
 from ..config import defaults
+from ..model.nonlinear_kernel import rates
 from ..model.nonlinear_system import nonlinear_model_of
 from ..response import derailment_limit, simulate_nonlinear
 from ..stability import hopf_crossings
@@ -300,13 +302,9 @@ class _Shooting:
         whose rates are ``stages[6]`` (first same as last); the stages, ``(7, N, columns)``,
         are written in place. Returns the new state."""
         tableau = _dormand_prince()
-        stages[0] = stages[6]
-        flat = stages.reshape(7, -1)
-        for s in range(1, 6):
-            dx = (tableau.a[s, :s] @ flat[:s]).reshape(x.shape)
-            stages[s] = self.rate(x + dx * h, speeds)
-        x_new = x + (tableau.b @ flat[:6]).reshape(x.shape) * h
-        stages[6] = self.rate(x_new, speeds)
+        x_new = _dormand_prince_step(np.ascontiguousarray(x), np.ascontiguousarray(h),
+                                     np.ascontiguousarray(speeds), self.eta[:, None], stages,
+                                     tableau.a, tableau.b, *self.model.kernel_constants)
         self.evaluations += 6
         return x_new
 
@@ -321,6 +319,9 @@ class _Shooting:
         tableau = _dormand_prince()
         clearance = self.model.law.flange_clearance
         lateral = self.model.lateral
+        if not _any_meeting(x, h, stages, lateral, tableau.dense, tableau.powers, clearance,
+                            on, moving):
+            return None  # most steps: no column meets a flange (the test below, compiled)
         y0 = x[lateral]  # (wheelsets, columns)
         q = np.einsum("swc,sk->wck", stages[:, lateral, :], tableau.dense)
         y = np.concatenate([y0[:, :, None], y0[:, :, None] + h[None, :, None]
@@ -387,6 +388,56 @@ class _Shooting:
             rate = sign * x_new[self.model.n + rows, columns]
             s[columns] = np.clip(s[columns] - gap / (rate * h[columns]), 0.0, 1.0)
         return x_new, s
+
+
+@numba.njit(cache=True)
+def _dormand_prince_step(x, h, speeds, eta, stages, a, b, *constants):
+    """:meth:`_Shooting._step` compiled around the compiled right-hand side (its Python and
+    numpy overhead was most of a step's time): stages 1 to 6 from ``stages[6]``, the new state,
+    its rates in ``stages[6]``."""
+    stages[0] = stages[6]
+    for s in range(1, 6):
+        y = x.copy()
+        for r in range(s):
+            y += stages[r] * (a[s, r] * h)
+        stages[s] = rates(y, eta, speeds, *constants)
+    x_new = x.copy()
+    for r in range(6):
+        x_new += stages[r] * (b[r] * h)
+    stages[6] = rates(x_new, eta, speeds, *constants)
+    return x_new
+
+
+@numba.njit(cache=True)
+def _any_meeting(x, h, stages, lateral, dense, powers, clearance, on, moving):
+    """Whether any moving column's dense output changes side of a flange between its samples
+    in this step, as :meth:`_Shooting._meetings` tests it (the flange a column starts on does
+    not count at the step's start)."""
+    samples = powers.shape[1]
+    q = np.empty(dense.shape[1])
+    for c in range(x.shape[1]):
+        if not moving[c]:
+            continue
+        for w in range(lateral.size):
+            for k in range(dense.shape[1]):
+                q[k] = 0.0
+                for s in range(dense.shape[0]):
+                    q[k] += stages[s, lateral[w], c] * dense[s, k]
+            y0 = x[lateral[w], c]
+            for side in range(2):
+                sign = 1.0 if side == 0 else -1.0
+                before = sign * y0 - clearance
+                for m in range(samples):
+                    y = y0
+                    for k in range(q.size):
+                        y += h[c] * q[k] * powers[k, m]
+                    gap = sign * y - clearance
+                    if m == 0 and on[c] == 2 * w + side:
+                        before = gap  # it starts on this flange: no new meeting there
+                    if (math.copysign(1.0, before) < 0.0) != (math.copysign(1.0, gap) < 0.0):
+                        return True  # as numpy.signbit
+                    before = gap
+    return False
 
 
 class _Tableau(typing.NamedTuple):

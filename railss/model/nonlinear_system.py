@@ -23,6 +23,7 @@ from ..vehicle import Vehicle
 from ..vehicle_file import load_vehicle
 from ..nonlinear_settings import wheel_rail_settings
 from .bodies import body_model
+from . import nonlinear_kernel
 from .linear import LinearModel
 from .nonlinear import nonlinear_wheel_rail
 from .wheel_rail import LinearWheelRail
@@ -90,12 +91,28 @@ class NonlinearModel:
                                             else self.inverse_mass[:, None])
         return dx
 
+    @functools.cached_property
+    def kernel_constants(self):
+        """The arguments after ``(x, eta, v)`` of the compiled right-hand side
+        :func:`railss.model.nonlinear_kernel.rates` for this model (for integrators compiled
+        around it)."""
+        return (np.ascontiguousarray(self.A_s, dtype=float),) + nonlinear_kernel.pack(
+            self.law, self.lateral, self.yaw, self.n, self.inv_lateral, self.inv_yaw)
+
     def rhs(self, x, eta, v):
         """``x'`` at state ``x`` [shape ``(N,)``, or ``(N, k)`` for ``k`` states at once],
         track irregularity ``eta`` [m] under each wheelset [shape ``(n_w,)`` or ``(n_w, k)``]
-        and speed ``v`` [m/s] (a number, or shape ``(k,)``)."""
-        f_y, m_z = self._forces(x, eta, v)
-        return self._rates(x, f_y, m_z)
+        and speed ``v`` [m/s] (a number, or shape ``(k,)``).
+
+        Compiled (:mod:`railss.model.nonlinear_kernel`): the same forces as :meth:`output`'s
+        numpy law, to rounding."""
+        x = np.asarray(x, dtype=float)
+        eta, v = np.asarray(eta, dtype=float), np.asarray(v, dtype=float)
+        dx = nonlinear_kernel.rates(  # (N, k), (n_w, k or 1), (k or 1,): no copies
+            np.ascontiguousarray(x.reshape(x.shape[0], -1)),
+            np.ascontiguousarray(eta.reshape(eta.shape[0], -1)),
+            np.ascontiguousarray(v.reshape(-1)), *self.kernel_constants)
+        return dx.reshape(x.shape)
 
     def output(self, x, eta, v):
         """The :attr:`outputs` at states ``x``, shapes as :meth:`rhs`."""
