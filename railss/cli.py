@@ -77,7 +77,9 @@ def _cmd_critical_speed(args):
     vehicle = load_vehicle(args.vehicle)
     if args.nonlinear:
         return _nonlinear_critical_speed(vehicle, args)
-    result = critical_speed(vehicle, v_min=args.v_min, v_max=args.v_max, tol=args.tol,
+    v_min, v_max = (defaults[f"critical_speed.{end}"] if value is None else value
+                    for end, value in (("v_min", args.v_min), ("v_max", args.v_max)))
+    result = critical_speed(vehicle, v_min=v_min, v_max=v_max, tol=args.tol,
                             method=args.method)
     if args.json:
         _print_json({"vehicle": vehicle.name, **result.to_dict()})
@@ -89,8 +91,8 @@ def _cmd_critical_speed(args):
 def _nonlinear_critical_speed(vehicle, args):
     """``railss critical-speed --nonlinear``: the lowest speed of a stable cycle."""
     from .hunting import nonlinear_critical_speed
-    result = nonlinear_critical_speed(vehicle, method=args.nonlinear,
-                                      progress=False if args.quiet else None,
+    result = nonlinear_critical_speed(vehicle, method=args.nonlinear, v_min=args.v_min,
+                                      v_max=args.v_max, progress=False if args.quiet else None,
                                       **_wheel_rail(args))
     if args.json:
         _print_json({"vehicle": vehicle.name, **result.to_dict()})
@@ -397,12 +399,15 @@ def build_parser():
                    choices=("continuation", "ramp-down"),
                    help="the nonlinear critical speed instead (docs/nonlinear.md): the lowest "
                         "speed of a stable hunting cycle, by continuation of the cycles from "
-                        "the Hopf points (default) or by a ramp-down")
+                        "the Hopf points (default; --v-min/--v-max bound the continuation, "
+                        "by default up to 1.2 times the linear critical speed) or by a "
+                        "ramp-down (its own range: railss ramp-down)")
     p.add_argument("--quiet", "-q", action="store_true",
                    help="no progress bar on stderr (--nonlinear)")
     _add_wheel_rail(p)
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
-    p.set_defaults(run=_cmd_critical_speed)
+    # None: the linear search's defaults, or --nonlinear's own range
+    p.set_defaults(run=_cmd_critical_speed, v_min=None, v_max=None)
 
     p = commands.add_parser("locus", help="root locus versus speed, as a figure",
                             description="Plot every pole of the vehicle as speed rises, "

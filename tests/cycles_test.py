@@ -7,6 +7,7 @@ once and turns stable there, a few seconds of work. The seed coach's own branch 
 scripts/bench_cycles.py) is the slow test at the end.
 """
 
+import json
 import math
 
 import control
@@ -17,6 +18,7 @@ from matplotlib.figure import Figure
 
 import railss
 from railss import _files
+from railss.cli import main
 from railss.hunting import limit_cycles, nonlinear_critical_speed
 from railss.hunting.cycles import LimitCycles
 from railss.hunting.critical import NonlinearCriticalSpeed
@@ -235,3 +237,68 @@ def test_the_seed_coach_hunts_just_below_its_linear_critical_speed():
     assert result.speed == pytest.approx(59.957, abs=0.05)
     assert result.amplitude == pytest.approx(9.37e-3, rel=1e-2)
     assert result.cycles.table["trivial"].max() < 1e-6
+
+
+# --- the commands -----------------------------------------------------------------------------
+
+FLANGE_ARGS = ["--friction", "0.3", "--flange-clearance", "0.0091", "--flange-stiffness",
+               "1.46e7", "--creep-law", "johnson-vermeulen"]
+
+
+@pytest.fixture(scope="module")
+def wheelset_file(wheelset, tmp_path_factory):
+    path = tmp_path_factory.mktemp("vehicle") / "wheelset.toml"
+    wheelset.to_toml(path)
+    return path
+
+
+def test_the_bifurcation_command_writes_the_branches_and_their_diagram(wheelset_file, cycles,
+                                                                      tmp_path, capsys):
+    csv, png = tmp_path / "cycles.csv", tmp_path / "cycles.png"
+    code = main(["bifurcation", "--vehicle", str(wheelset_file), "--v-min", "100",
+                 "--v-max", "150", *FLANGE_ARGS, "--csv", str(csv), "--plot", str(png),
+                 "--json", "-q"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "found" and data["branches"][0]["hopf"] == "subcritical"
+    assert data["lowest_stable_speed"] == pytest.approx(cycles.lowest_stable_speed, rel=1e-9)
+    assert data["branches"][0]["folds"] == pytest.approx(
+        list(cycles.table[cycles.table["kind"] == "fold"]["speed"]), rel=1e-9)
+    table = pd.read_csv(csv)
+    assert len(table) == len(cycles) and png.stat().st_size > 10_000
+    code = main(["bifurcation", "--vehicle", str(wheelset_file), "--v-min", "100",
+                 "--v-max", "150", *FLANGE_ARGS, "-q"])
+    out = capsys.readouterr().out
+    assert code == 0 and "subcritical Hopf at 132.54 m/s" in out and "range end" in out
+
+
+def test_critical_speed_nonlinear_prints_both_speeds(wheelset_file, cycles, capsys):
+    code = main(["critical-speed", "--vehicle", str(wheelset_file), "--nonlinear",
+                 "--v-max", "150", *FLANGE_ARGS, "--json", "-q"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["method"] == "continuation" and data["hopf"] == "subcritical"
+    assert data["speed"] == pytest.approx(cycles.lowest_stable_speed, rel=1e-9)
+    assert data["gap"] == pytest.approx(data["linear_speed"] - data["speed"])
+    code = main(["critical-speed", "--vehicle", str(wheelset_file), "--nonlinear",
+                 "--v-max", "150", *FLANGE_ARGS, "-q"])
+    out = capsys.readouterr().out
+    assert code == 0 and "nonlinear critical speed 132.49 m/s" in out and "gap" in out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["bifurcation", "--v-min", "80", "--v-max", "60"], "v_min"),
+    (["bifurcation", "--friction", "2"], "friction"),
+    (["bifurcation", "--flange-clearance", "9.1"], "give metres"),
+    (["critical-speed", "--nonlinear", "ramp", "--friction", "0.3"], "invalid choice"),
+])
+def test_bad_nonlinear_commands_are_one_line_and_write_nothing(tmp_path, capsys, argv, message):
+    csv = tmp_path / "cycles.csv"
+    extra = ["--csv", str(csv)] if argv[0] == "bifurcation" else []
+    try:
+        code = main([*argv, "--flange-stiffness", "1.46e7", *extra])
+    except SystemExit as usage:  # argparse's own: the usage, then one line
+        code = usage.code
+    err = capsys.readouterr().err
+    assert code in (1, 2) and message in err, err
+    assert not csv.exists()

@@ -712,7 +712,8 @@ def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar):
         v = point.z[n + 1]
         amplitudes = _amplitudes(point, n_w)
         if not v_min <= v <= v_max:
-            return points, kinds, f"range end ({v_min:g} or {v_max:g} m/s)"
+            return points, kinds, (f"range end (v_max = {v_max:g} m/s)" if v > v_max
+                                   else f"range end (v_min = {v_min:g} m/s)")
         if amplitudes.max() > limit:
             return points, kinds, f"derailment (amplitude beyond {1000 * limit:.1f} mm)"
         if points and (amplitudes[0] < 0.5 * FIRST_AMPLITUDE
