@@ -1,5 +1,6 @@
 """Benchmark of the nonlinear vehicle: simulate_nonlinear against python-control's own
-integration of the same system, and the ramp-down's wall time (issue 18, "Fast").
+integration of the same system, and the nonlinear critical speed by continuation against the
+ramp-down (issues 18 and 19, "Fast").
 
 1. ``railss.simulate_nonlinear`` of 10 s of the seed coach at 50 m/s (Johnson-Vermeulen creep,
    friction 0.3, the flange at 9.1 mm, 14.6 MN/m; the leading wheelset displaced 5 mm at
@@ -8,24 +9,37 @@ integration of the same system, and the ramp-down's wall time (issue 18, "Fast")
    RK45, rtol 1e-3). Both are checked against a tight-tolerance run (DOP853, rtol 1e-11): the
    error is the largest over the four wheelsets' lateral displacements, relative to their
    peak. Target: railss at least 10 times faster at equal or better accuracy.
-2. ``railss.ramp_down`` of the seed coach at 1 m/s per s from 1.1 times its linear critical
-   speed: its wall time and where the hunting stops.
+2. The seed coach's nonlinear critical speed, same settings: by continuation of the limit
+   cycles (``railss.nonlinear_critical_speed``: the fold located to 5e-3 m/s; target 0.05 m/s,
+   under a minute) and by ``railss.ramp_down`` at 1 m/s per s from 1.1 times the linear
+   critical speed and at a slower rate, with their wall times. A ramp lags the fold (below it
+   the oscillation dies slowly): the lag at both rates, its power law in the rate, and what rate
+   (and wall time) a ramp would need to be within 0.05 m/s (docs/nonlinear.md "Continuation and
+   the ramp").
 
-Run: ``python scripts/bench_nonlinear.py``. Each time is the best of several runs; the
-baseline runs in the same process, so the ratio holds on a loaded machine too.
+Run: ``python scripts/bench_nonlinear.py [--plot bifurcation.png] [--csv cycles.csv]``. Each
+time of part 1 is the best of several runs; the baseline runs in the same process, so the
+ratio holds on a loaded machine too. The compiled right-hand side is compiled (or loaded from
+numba's cache) before any timing.
 """
 
+import argparse
+import math
+import time
 
 import control
 import numpy as np
 
 import railss
+from railss import _files
 from bench_response import best_time  # scripts/ is on the path of a script run
 
 VEHICLE, V, DURATION, DT = "seed", 50.0, 10.0, 0.005
 SETTINGS = dict(friction=0.3, flange_clearance=0.0091, flange_stiffness=1.46e7,
                 creep_law="johnson-vermeulen")
 START = {"y_w1": 0.005}
+RATES = (1.0, 0.25)  # m/s per s: the issue's ramp, and one four times slower
+ACCURACY = 0.05  # m/s: the nonlinear critical speed's target accuracy
 
 
 def wheelsets(states, labels):
@@ -33,6 +47,15 @@ def wheelsets(states, labels):
 
 
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--plot", help="write the bifurcation diagram, the ramps over it, here")
+    parser.add_argument("--csv", help="write the branch's table to this CSV file")
+    args = parser.parse_args()
+    simulation()
+    critical_speeds(args)
+
+
+def simulation():
     system = railss.nonlinear_system(VEHICLE, **SETTINGS)
     x0 = np.zeros(system.nstates)
     x0[system.state_labels.index("y_w1")] = START["y_w1"]
@@ -60,10 +83,45 @@ def main():
     print(f"  ratio {ratio:.1f}x faster at {'equal or better' if ours_error <= theirs_error else 'WORSE'}"
           f" accuracy (target >= 10x at equal or better accuracy: {verdict})")
 
-    ramp_time, ramp = best_time(lambda: railss.ramp_down(VEHICLE, **SETTINGS), 1)
-    print(f"ramp_down of {VEHICLE} at {ramp.rate:g} m/s per s from {ramp.v_start:.2f} m/s: "
-          f"{ramp_time:.2f} s wall, hunting stops at {ramp.speed:.2f} m/s (linear critical "
-          f"speed {ramp.linear_speed:.2f} m/s)")
+
+
+def critical_speeds(args):
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = railss.nonlinear_critical_speed(VEHICLE, **SETTINGS)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    cycles, fold = result.cycles, result.speed
+    folds = cycles.table[cycles.table["kind"] == "fold"]
+    print(f"nonlinear critical speed of {VEHICLE} (same settings), by continuation:")
+    print("  " + str(result).replace("\n", "\n  "))
+    print("  folds on the branch [m/s]: " + ", ".join(f"{v:.3f}" for v in folds["speed"]))
+    print(f"  {len(cycles)} points, {cycles.evaluations} right-hand sides (of 73 states at "
+          f"once), largest |trivial multiplier - 1| {cycles.table['trivial'].max():.1e}; "
+          f"stopped: {'; '.join(cycles.stopped)}")
+    print(f"  time: {wall:.1f} s wall, {cpu:.1f} s CPU (target: under 60 s: "
+          f"{'met' if wall < 60 else 'MISSED'})")
+    ramps = []
+    for rate in RATES:
+        ramp_time, ramp = best_time(lambda: railss.ramp_down(VEHICLE, rate=rate, **SETTINGS), 1)
+        ramps.append((rate, ramp_time, ramp))
+        print(f"ramp_down at {rate:g} m/s per s from {ramp.v_start:.2f} m/s: {ramp_time:.2f} s "
+              f"wall, hunting stops at {ramp.speed:.2f} m/s: {fold - ramp.speed:.2f} m/s "
+              f"below the fold")
+    (rate_1, time_1, ramp_1), (rate_2, _, ramp_2) = ramps
+    verdict = "met" if wall < time_1 else "MISSED"
+    print(f"  the continuation against the ramp at {rate_1:g} m/s per s: {wall:.1f} s against "
+          f"{time_1:.1f} s wall (target: less: {verdict})")
+    lag_1, lag_2 = fold - ramp_1.speed, fold - ramp_2.speed
+    if lag_1 > 0 and lag_2 > 0:
+        power = math.log(lag_1 / lag_2) / math.log(rate_1 / rate_2)
+        needed = rate_1 * (ACCURACY / lag_1) ** (1.0 / power)
+        print(f"  lag ~ rate^{power:.2f}; within {ACCURACY:g} m/s a ramp would need "
+              f"{needed:.1e} m/s per s, about {time_1 * rate_1 / needed:.0f} s of wall time")
+    if args.plot:
+        _files.save_figure(railss.bifurcation_plot(cycles, ramp=ramp_1), args.plot)
+        print(f"wrote {args.plot}")
+    if args.csv:
+        _files.write_csv(cycles.to_pandas(), args.csv, index=False)
+        print(f"wrote {args.csv}")
 
 
 if __name__ == "__main__":

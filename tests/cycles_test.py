@@ -4,7 +4,7 @@ stability against long simulations, the nonlinear critical speed and the bifurca
 The wheelset on springs (layout ``wheelset``) of the seed coach carries the checks that need
 a whole branch: its Hopf point at 132.5 m/s is subcritical, the branch meets the flange at
 once and turns stable there, a few seconds of work. The seed coach's own branch (a minute:
-scripts/bench_cycles.py) is the slow test at the end.
+scripts/bench_nonlinear.py) is the slow test at the end.
 """
 
 import json
@@ -38,11 +38,12 @@ def cycles(wheelset):
     return limit_cycles(wheelset, 100.0, 150.0, **FLANGE)
 
 
-def _settled(vehicle, v, x0, duration):
-    """Amplitude of y_w1 [m] and period [s] over the last ten periods of a long run."""
+def _settled(vehicle, v, x0, duration, periods_of=0.137):
+    """Amplitude of y_w1 [m] and period [s] over the last ten periods (of about
+    ``periods_of`` [s]) of a long run."""
     run = railss.simulate_nonlinear(vehicle, v, None, duration, initial_state=x0, **FLANGE)
-    t, y = run.time, run.states[0]
-    last = t > duration - 10 * 0.137
+    t, y = run.time, run.states[list(run.state_labels).index("y_w1")]
+    last = t > duration - 10 * periods_of
     up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0) & last[1:])[0]
     crossings = t[up] - y[up] * (t[up + 1] - t[up]) / (y[up + 1] - y[up])
     return float(np.abs(y[last]).max()), float(np.diff(crossings).mean())
@@ -229,14 +230,35 @@ def test_the_bifurcation_diagram(cycles, tmp_path):
 
 @pytest.mark.slow
 def test_the_seed_coach_hunts_just_below_its_linear_critical_speed():
-    """The seed coach (scripts/bench_cycles.py): the subcritical branch from 60.99 m/s meets
+    """The seed coach (scripts/bench_nonlinear.py): the subcritical branch from 60.99 m/s meets
     the flanges near 9.1 mm, folds several times there and turns stable at 59.96 m/s."""
     result = nonlinear_critical_speed("seed", v_max=62.0, **FLANGE)
     assert result.hopf == "subcritical"
     assert result.linear_speed == pytest.approx(60.989, abs=1e-3)
     assert result.speed == pytest.approx(59.957, abs=0.05)
     assert result.amplitude == pytest.approx(9.37e-3, rel=1e-2)
-    assert result.cycles.table["trivial"].max() < 1e-6
+    table = result.cycles.table
+    assert table["trivial"].max() < 1e-6
+    # long runs settle on the stable cycles between the fold and the linear critical speed
+    # and above it, each started from the stable cycle at a higher speed
+    stable = table[table["stable"] & (table.index > table.index[table["kind"] == "fold"][-1])]
+    between = stable[(stable["speed"] < result.linear_speed)
+                     & (stable["floquet"] < 0.92)].index[0]
+    above = stable[stable["speed"] > result.linear_speed].index[0]
+    vehicle = railss.load_vehicle("seed")
+    for row in (between, above):
+        higher = min(row + 2, stable.index[-1])
+        assert table["speed"].iloc[higher] > table["speed"].iloc[row]
+        amplitude, period = _settled(vehicle, table["speed"].iloc[row],
+                                     result.cycles.states[higher], 40.0, periods_of=0.32)
+        assert amplitude == pytest.approx(table["amplitude"].iloc[row], rel=1e-2)
+        assert period == pytest.approx(table["period"].iloc[row], rel=5e-3)
+    # and below the fold the hunting dies
+    run = railss.simulate_nonlinear(vehicle, result.speed - 3.0, None, 30.0,
+                                    initial_state=result.cycles.states[stable.index[0]],
+                                    **FLANGE)
+    y = run.states[list(run.state_labels).index("y_w1")]
+    assert np.abs(y[run.time > 28.0]).max() < 1e-2 * result.amplitude
 
 
 # --- the commands -----------------------------------------------------------------------------

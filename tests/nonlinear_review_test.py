@@ -1,4 +1,4 @@
-"""Review of issue 18 (the nonlinear vehicle): its forces against MODEL.md section 9 worked by
+"""Review of issue 18 (the nonlinear vehicle): its forces against docs/nonlinear.md (docs/model.md "Nonlinear wheel-rail forces") worked by
 hand and against physics that does not come from railss (Klingel's kinematic wavelength), a
 table of uniform data against the uniform geometry, the exact Jacobian away from the centred
 run, python-control's use of the system, the variable-speed simulation and the ramp-down's
@@ -33,7 +33,7 @@ def _forces(model, y=0.0, psi=0.0, y_dot=0.0, psi_dot=0.0, v=40.0):
 
 
 def _saturation(u, law):
-    """S(u) of MODEL.md section 9, written out again."""
+    """S(u) of docs/nonlinear.md (docs/model.md "Nonlinear wheel-rail forces"), written out again."""
     if law == "linear":
         return u
     if law == "johnson-vermeulen":
@@ -43,7 +43,7 @@ def _saturation(u, law):
 
 
 def _reference(vehicle, law, mu, y_f, k_f, geometry, y, psi, y_dot, psi_dot, v):
-    """MODEL.md section 9 for one wheelset, wheel by wheel, as written there. ``geometry(y)``
+    """docs/nonlinear.md (docs/model.md "Nonlinear wheel-rail forces") for one wheelset, wheel by wheel, as written there. ``geometry(y)``
     gives ``(delta_r, F_n, s_L sigma_L, s_R sigma_R)``, each less its centred value."""
     delta_r, f_n, spin_l, spin_r = geometry(y)
     f11, f22, f23, f33, e, r0, q = (vehicle.f11, vehicle.f22, vehicle.f23, vehicle.f33,

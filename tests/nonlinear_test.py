@@ -120,7 +120,7 @@ def test_python_controls_own_finite_differences_agree_to_their_step():
 
 
 def test_a_table_linearises_to_its_conicity_and_gravitational_stiffness():
-    """MODEL.md's contract for a table: gamma = delta_r'(0)/2, k_gy = F_n'(0) - f23 (spin)'(0),
+    """docs/nonlinear.md's contract for a table: gamma = delta_r'(0)/2, k_gy = F_n'(0) - f23 (spin)'(0),
     c_g = k_gy / (1 - chi_s); the derivatives here from scipy's own PCHIP of the table."""
     vehicle = railss.load_vehicle("manchester")
     settings = railss.wheel_rail_settings(vehicle)
