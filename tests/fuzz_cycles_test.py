@@ -5,10 +5,11 @@ with one line naming them, and the bifurcation diagram draws any table of the ri
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from matplotlib import pyplot as plt
 
+from fuzz_test import answered_or_refused
 from railss.hunting import limit_cycles, nonlinear_critical_speed
 from railss.hunting_plot import bifurcation_plot
 
@@ -84,3 +85,51 @@ def test_the_diagram_draws_any_table(table):
     # every point once, and the points shared where the stability changes
     assert drawn >= len(table)
     plt.close(figure)
+
+
+# --- the commands: answered or refused in one line, nothing of the user's touched ------------
+
+@st.composite
+def nonlinear_commands(draw):
+    """``railss bifurcation`` and ``railss critical-speed --nonlinear`` with good, bad and
+    missing options; the good speed ranges are narrow about the seed coach's Hopf point (a
+    branch of a few points), or have no crossing."""
+    def value(good, bad):  # mostly good: a refusal must not hide the answers
+        return draw(st.sampled_from([good] * 3 + bad))
+
+    command = draw(st.sampled_from([["bifurcation"]] * 3 + [["critical-speed", "--nonlinear"]] * 2
+                                   + [["critical-speed", "--nonlinear", "ramp-down"],
+                                      ["critical-speed", "--nonlinear", "ramp"]]))
+    argv = command + ["--vehicle", value("user.toml", ["seed", "bad.toml", "nope"])]
+    argv += ["--v-min", value("60.5", ["10", "0", "-1", "nan", "x"]),
+             "--v-max", value("61.5", ["50", "1e300", "inf"])]
+    for option, good, bad in (
+            ("--friction", "0.3", ["0", "1.5", "nan"]),
+            ("--flange-clearance", "0.0091", ["-1", "9.1", "inf"]),
+            ("--flange-stiffness", "1.46e7", ["-5", "0"]),
+            ("--creep-law", "johnson-vermeulen", ["polach", "linear", "polack"])):
+        if draw(st.integers(0, 6)):  # mostly given: the seed has no [wheel_rail]
+            argv += [option, value(good, bad)]
+    if command[0] == "bifurcation":
+        for option, values in (("--csv", ["cycles.csv", "user.txt", "user_dir", "",
+                                          "no/dir/c.csv"]),
+                               ("--plot", ["cycles.png", "cycles.txt", "user_dir"])):
+            if draw(st.booleans()):
+                argv += [option, draw(st.sampled_from(values))]
+    if draw(st.booleans()):
+        argv.append("--json")
+    return argv + ["--quiet"]
+
+
+_GOOD = ["--vehicle", "user.toml", "--v-min", "60.5", "--v-max", "61.5", "--friction", "0.3",
+         "--flange-clearance", "0.0091", "--flange-stiffness", "1.46e7", "--quiet"]
+
+
+@pytest.mark.slow
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(argv=nonlinear_commands())
+@example(argv=["bifurcation", *_GOOD, "--csv", "cycles.csv", "--plot", "cycles.png", "--json"])
+@example(argv=["bifurcation", *_GOOD, "--csv", "user.txt"])  # the user's file, named: replaced
+@example(argv=["critical-speed", "--nonlinear", *_GOOD, "--json"])  # no stable cycle in range
+def test_any_nonlinear_command_is_answered_or_refused_in_one_line(argv):
+    answered_or_refused(argv)

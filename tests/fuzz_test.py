@@ -209,7 +209,9 @@ def no_nan_in_outputs(folder, protected):
         text = path.read_text(encoding="utf-8").lower()
         assert not NOT_FINITE.search(text), path
         table = pd.read_csv(path)
-        empty = table.isna().any(axis=1)
+        # an empty cell of a number column is a missing number; of a text column (a limit
+        # cycle's kind "") an empty text
+        empty = table.select_dtypes(exclude=["object", "string"]).isna().any(axis=1)
         if "status" in table:  # a row with no number says why: an explicit status
             empty &= table["status"] == "critical"
         assert not empty.any(), path
