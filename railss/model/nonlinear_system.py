@@ -23,7 +23,6 @@ from ..vehicle import Vehicle
 from ..vehicle_file import load_vehicle
 from ..nonlinear_settings import wheel_rail_settings
 from .bodies import body_model
-from . import nonlinear_kernel
 from .linear import LinearModel
 from .nonlinear import nonlinear_wheel_rail
 from .wheel_rail import LinearWheelRail
@@ -96,8 +95,16 @@ class NonlinearModel:
         """The arguments after ``(x, eta, v)`` of the compiled right-hand side
         :func:`railss.model.nonlinear_kernel.rates` for this model (for integrators compiled
         around it)."""
+        from . import nonlinear_kernel  # numba: imported (a second) only for nonlinear work
+
         return (np.ascontiguousarray(self.A_s, dtype=float),) + nonlinear_kernel.pack(
             self.law, self.lateral, self.yaw, self.n, self.inv_lateral, self.inv_yaw)
+
+    @functools.cached_property
+    def _compiled(self):
+        from .nonlinear_kernel import rates
+
+        return rates, self.kernel_constants
 
     def rhs(self, x, eta, v):
         """``x'`` at state ``x`` [shape ``(N,)``, or ``(N, k)`` for ``k`` states at once],
@@ -108,10 +115,11 @@ class NonlinearModel:
         numpy law, to rounding."""
         x = np.asarray(x, dtype=float)
         eta, v = np.asarray(eta, dtype=float), np.asarray(v, dtype=float)
-        dx = nonlinear_kernel.rates(  # (N, k), (n_w, k or 1), (k or 1,): no copies
+        rates, constants = self._compiled
+        dx = rates(  # (N, k), (n_w, k or 1), (k or 1,): no copies
             np.ascontiguousarray(x.reshape(x.shape[0], -1)),
             np.ascontiguousarray(eta.reshape(eta.shape[0], -1)),
-            np.ascontiguousarray(v.reshape(-1)), *self.kernel_constants)
+            np.ascontiguousarray(v.reshape(-1)), *constants)
         return dx.reshape(x.shape)
 
     def output(self, x, eta, v):
