@@ -48,6 +48,11 @@ Keys are ``"topic.name"``:
     The ramp-down test (:func:`railss.ramp_down`): ``start`` (the start speed over the linear
     critical speed), ``end`` (the end speed over the start), ``threshold`` [m] (the amplitude
     below which the vehicle does not hunt), ``settle`` [s] (the time at the start speed).
+``limit_cycles.*``
+    The continuation of limit cycles (:func:`railss.limit_cycles`,
+    :func:`railss.nonlinear_critical_speed`, docs/limit_cycles.md): ``max_points``, the points at
+    most per branch, and ``range_above``, the nonlinear critical speed's default top speed over
+    the linear critical speed.
 ``sobol.*``
     The confidence intervals of :func:`railss.sobol_indices` and :func:`railss.sobol_analysis`:
     ``conf_level`` [-] and ``num_resamples`` (bootstrap resamples).
@@ -128,6 +133,10 @@ _DEFAULTS = {
     "ramp_down.end": 0.3,
     "ramp_down.threshold": 5e-4,
     "ramp_down.settle": 5.0,
+    # the continuation of limit cycles (docs/limit_cycles.md): points at most per branch, and
+    # the nonlinear critical speed's top speed over the linear critical speed
+    "limit_cycles.max_points": 200,
+    "limit_cycles.range_above": 1.2,
     "sobol.conf_level": 0.95,
     "sobol.num_resamples": 200,
 

@@ -78,7 +78,7 @@ def test_the_table_has_the_columns_and_the_context(cycles):
     assert frame["vehicle"].iloc[0] == "seed" and frame["flange_clearance"].iloc[0] == 0.0091
     assert frame["linear_speed"].iloc[0] == pytest.approx(132.54, abs=0.01)
     np.testing.assert_allclose(cycles.table["frequency"] * cycles.table["period"], 1.0)
-    assert cycles.stopped == ("range end (100 or 150 m/s)",)
+    assert cycles.stopped == ("range end (v_max = 150 m/s)",)
     assert set(cycles.table["kind"]) == {"hopf", "fold", ""}
 
 

@@ -192,6 +192,14 @@ def _ramp(attribute):
     return observe
 
 
+def _cycles(observe):
+    def run(mp):
+        wheelset = railss.load_vehicle("seed").replace(layout="wheelset")
+        return observe(railss.nonlinear_critical_speed(wheelset, max_points=3, **FLANGE),
+                       railss.limit_cycles(wheelset, 100.0, 150.0, **FLANGE))
+    return run
+
+
 KEY_CHECKS = {
     "critical_speed.v_min": (lambda mp: _critical(), 70.0),
     "critical_speed.v_max": (lambda mp: _critical(), 50.0),
@@ -225,6 +233,8 @@ KEY_CHECKS = {
     "ramp_down.end": (_ramp("v_end"), 0.5),
     "ramp_down.threshold": (_ramp("threshold"), 1e-3),
     "ramp_down.settle": (_ramp("settle"), 0.5),
+    "limit_cycles.max_points": (_cycles(lambda critical, cycles: cycles.stopped), 3),
+    "limit_cycles.range_above": (_cycles(lambda critical, cycles: critical.cycles.v_max), 1.1),
     "sobol.conf_level": (_sobol, 0.5),
     "sobol.num_resamples": (_sobol, 20),
     "contact.wheel": (_contact_profiles, "cone 1:20"),
@@ -355,6 +365,7 @@ COINCIDENCES = {
     ("damping_plot", "max_damping", "simulate.pole_step"),  # 0.5: a damping ratio, not a step
     ("critical_speed_histogram_plot", "bins", "critical_speed.method"),  # "auto" of numpy
     ("variants.CHUNK", None, "sobol.num_resamples"),  # 200: variants per chunk of a study
+    ("variants.CHUNK", None, "limit_cycles.max_points"),  # 200 too
     ("ramp_down", "rate", "critical_speed.v_min"),  # 1 m/s per s, the literal default
     ("stability.RTOL", None, "nonlinear.atol"),  # 1e-8: the eigenvalue test's own tolerance
 }

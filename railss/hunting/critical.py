@@ -10,18 +10,16 @@ import math
 import pandas as pd
 
 from .. import _validate
+from ..config import defaults
 from ..stability import critical_speed
 from ..vehicle_file import load_vehicle
 from .cycles import NO_BRANCH, LimitCycles, limit_cycles
 from .ramp import ramp_down
 
-__all__ = ["NonlinearCriticalSpeed", "nonlinear_critical_speed", "METHODS", "RANGE_ABOVE"]
+__all__ = ["NonlinearCriticalSpeed", "nonlinear_critical_speed", "METHODS"]
 
 #: The methods of :func:`nonlinear_critical_speed`.
 METHODS = ("continuation", "ramp-down")
-
-#: The continuation's default top speed, as a multiple of the linear critical speed.
-RANGE_ABOVE = 1.2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -131,7 +129,7 @@ class NonlinearCriticalSpeed:
 
 
 def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=None, *,
-                             branches="critical", max_points=200, progress=False,
+                             branches="critical", max_points=None, progress=False,
                              **wheel_rail):
     """The nonlinear critical speed: the lowest speed at which the vehicle hunts on a stable
     limit cycle (docs/limit_cycles.md).
@@ -151,14 +149,15 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
         How to find it.
     v_min, v_max : float, optional
         The continuation's speed range [m/s]: ``v_min`` as :func:`railss.limit_cycles`,
-        ``v_max`` by default :data:`RANGE_ABOVE` (1.2) times the linear critical speed: a
+        ``v_max`` by default ``defaults["limit_cycles.range_above"]`` (1.2) times the linear
+        critical speed: a
         stable branch that has climbed above it would give a lower stable cycle only by
         turning back, which a larger ``v_max`` follows.
     branches : {"critical", "all"}
         The linear critical speed's branch only, or those of every Hopf crossing in the
         range.
-    max_points : int
-        Points at most per branch.
+    max_points : int, optional
+        Points at most per branch; default ``defaults["limit_cycles.max_points"]`` (200).
     progress : bool or None
         A progress bar (True, False, None: on a terminal).
     **wheel_rail
@@ -186,7 +185,7 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
     if v_max is None:
         linear = critical_speed(vehicle, v_min=v_min)
         if linear.status == "critical":
-            v_max = RANGE_ABOVE * linear.speed
+            v_max = defaults["limit_cycles.range_above"] * linear.speed
     cycles = limit_cycles(vehicle, v_min, v_max, branches=branches, max_points=max_points,
                           progress=progress, **wheel_rail)
     table = cycles.table

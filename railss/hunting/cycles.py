@@ -890,7 +890,7 @@ class LimitCycles(ResultTable):
 BRANCHES = ("all", "critical")
 
 
-def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=200,
+def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=None,
                  progress=False, **wheel_rail):
     """Branches of periodic solutions (limit cycles) of the nonlinear vehicle on a perfect
     track, continued in speed from the Hopf crossings of the linear model (docs/limit_cycles.md).
@@ -913,8 +913,8 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
     branches : {"all", "critical"}
         Start at every Hopf crossing in the range, or only at the linear critical speed's
         (the lowest crossing into instability).
-    max_points : int
-        Points at most per branch.
+    max_points : int, optional
+        Points at most per branch; default ``defaults["limit_cycles.max_points"]`` (200).
     progress : bool or None
         A progress bar over the points (True, False, None: on a terminal).
     **wheel_rail
@@ -933,7 +933,7 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
     --------
     >>> from railss.hunting import limit_cycles
     >>> cycles = limit_cycles("seed", 50.0, 70.0, friction=0.3, creep_law="linear",
-    ...                       flange_clearance=1.0, flange_stiffness=1.46e7)
+    ...                       flange_clearance=float("inf"), flange_stiffness=1.46e7)
     >>> cycles.status, len(cycles)
     ('no branch found', 0)
     """
@@ -945,7 +945,8 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
     if branches not in BRANCHES:
         raise ValueError(f"branches must be one of {', '.join(map(repr, BRANCHES))}, got "
                          f"{_validate.show(branches)}{_validate.suggest(str(branches), BRANCHES)}")
-    max_points = _validate.count(max_points, "max_points")
+    max_points = _validate.count(defaults["limit_cycles.max_points"] if max_points is None
+                                 else max_points, "max_points")
     if progress not in (True, False, None):
         raise ValueError(f"progress must be True, False or None, got {progress!r}")
     model = nonlinear_model_of(vehicle, wheel_rail)
