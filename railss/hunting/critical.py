@@ -13,7 +13,8 @@ from .. import _validate
 from ..config import defaults
 from ..stability import critical_speed
 from ..vehicle_file import load_vehicle
-from .cycles import NO_BRANCH, LimitCycles, limit_cycles
+from ..model.nonlinear_system import nonlinear_model_of
+from .cycles import NO_BRANCH, LimitCycles, centre_vehicle, limit_cycles
 from .ramp import ramp_down
 
 __all__ = ["NonlinearCriticalSpeed", "nonlinear_critical_speed", "METHODS"]
@@ -45,11 +46,16 @@ class NonlinearCriticalSpeed:
     frequency : float or None
         That cycle's frequency [Hz] (continuation).
     linear_speed : float or None
-        The linear critical speed [m/s].
+        The vehicle's linear critical speed [m/s] (:func:`railss.critical_speed`).
     hopf : {"subcritical", "supercritical"} or None
-        The linear critical speed's Hopf bifurcation, from its branch's first cycles: a
-        subcritical one has unstable cycles below the linear critical speed, and hunting may
-        start there after a disturbance.
+        The centred run's Hopf bifurcation, from its branch's first cycles: a subcritical one
+        has unstable cycles below its speed, and hunting may start there after a disturbance.
+    centre_speed : float or None
+        Where the branch starts (continuation) [m/s]: the linear critical speed of the
+        nonlinear model's centred run (:func:`railss.hunting.cycles.centre_vehicle`), equal to
+        ``linear_speed`` with uniform geometry; with a contact table, that of the table's
+        conicity at the centre (``manchester``: 90.0 m/s at 0.111, where its linear model's
+        equivalent conicity at 3 mm, 0.177, gives 77.4 m/s).
     cycles : LimitCycles or None
         The branches (continuation).
     ramp : RampDown or None
@@ -64,6 +70,7 @@ class NonlinearCriticalSpeed:
     frequency: float | None
     linear_speed: float | None
     hopf: str | None
+    centre_speed: float | None = None
     cycles: LimitCycles | None = dataclasses.field(default=None, repr=False, compare=False)
     ramp: object = dataclasses.field(default=None, repr=False, compare=False)
 
@@ -81,11 +88,12 @@ class NonlinearCriticalSpeed:
         (NaN where unknown)."""
         row = {key: getattr(self, key) for key in ("vehicle", "method", "status", "speed",
                                                    "linear_speed", "gap", "amplitude",
-                                                   "frequency", "hopf")}
+                                                   "frequency", "hopf", "centre_speed")}
         table = pd.DataFrame([{key: (math.nan if value is None else value)
                                for key, value in row.items()}])
         return table.astype({key: float for key in ("speed", "linear_speed", "gap",
-                                                    "amplitude", "frequency")})
+                                                    "amplitude", "frequency",
+                                                    "centre_speed")})
 
     def to_dict(self):
         """The result as plain values, JSON-ready (unknowns as None): the columns of
@@ -120,8 +128,16 @@ class NonlinearCriticalSpeed:
                              f"{self.frequency:.3f} Hz")
         else:
             lines.append(f"no nonlinear critical speed: {self.status}")
+        centre = self.centre_speed
+        differs = centre is not None and self.linear_speed is not None and \
+            abs(centre - self.linear_speed) > 1e-6 * centre
         if self.linear_speed is not None:
             lines.append(f"linear critical speed {speed(self.linear_speed)}"
+                         + (f", {self.hopf} Hopf bifurcation" if self.hopf and not differs
+                            else ""))
+        if differs:
+            lines.append(f"  the centred run of the contact table (its conicity at the centre) "
+                         f"loses stability at {speed(centre)}"
                          + (f", {self.hopf} Hopf bifurcation" if self.hopf else ""))
         if self.gap is not None:
             lines.append(f"  gap {self.gap:.2f} m/s")
@@ -182,10 +198,13 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
             speed=float(ramp.speed) if stopped else None, amplitude=None, frequency=None,
             linear_speed=(ramp.linear_speed if math.isfinite(ramp.linear_speed) else None),
             hopf=None, ramp=ramp)
-    if v_max is None:
-        linear = critical_speed(vehicle, v_min=v_min)
-        if linear.status == "critical":
-            v_max = defaults["limit_cycles.range_above"] * linear.speed
+    linear = critical_speed(vehicle, v_min=v_min)
+    linear_speed = linear.speed if linear.status == "critical" else None
+    if v_max is None:  # above where the branch starts: the centred run's critical speed
+        centre = critical_speed(centre_vehicle(vehicle, nonlinear_model_of(vehicle, wheel_rail)),
+                                v_min=v_min)
+        if centre.status == "critical":
+            v_max = defaults["limit_cycles.range_above"] * centre.speed
     cycles = limit_cycles(vehicle, v_min, v_max, branches=branches, max_points=max_points,
                           progress=progress, **wheel_rail)
     table = cycles.table
@@ -193,15 +212,14 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
     first = table[(table["kind"] == "hopf") & (table["speed"] == cycles.linear_speed)]
     if len(first):
         hopf = cycles.hopf[int(first["branch"].iloc[0])]
+    found = dict(vehicle=vehicle.name, method=method, linear_speed=linear_speed, hopf=hopf,
+                 centre_speed=cycles.linear_speed, cycles=cycles)
     stable = table[table["stable"]]  # a supercritical Hopf point with its stable cycles
     if cycles.status == NO_BRANCH or not len(stable):
         return NonlinearCriticalSpeed(
-            vehicle=vehicle.name, method=method,
             status=NO_BRANCH if cycles.status == NO_BRANCH else "no stable cycle", speed=None,
-            amplitude=None, frequency=None, linear_speed=cycles.linear_speed, hopf=hopf,
-            cycles=cycles)
+            amplitude=None, frequency=None, **found)
     lowest = stable.loc[stable["speed"].idxmin()]
     return NonlinearCriticalSpeed(
-        vehicle=vehicle.name, method=method, status="critical", speed=float(lowest["speed"]),
-        amplitude=float(lowest["amplitude"]), frequency=float(lowest["frequency"]),
-        linear_speed=cycles.linear_speed, hopf=hopf, cycles=cycles)
+        status="critical", speed=float(lowest["speed"]), amplitude=float(lowest["amplitude"]),
+        frequency=float(lowest["frequency"]), **found)

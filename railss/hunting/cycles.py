@@ -40,7 +40,8 @@ from ..stability import hopf_crossings
 from ..vehicle_file import load_vehicle
 from .._results import ResultTable
 
-__all__ = ["LimitCycles", "limit_cycles", "BRANCHES", "CYCLE_COLUMNS", "NO_BRANCH"]
+__all__ = ["LimitCycles", "limit_cycles", "centre_vehicle", "BRANCHES", "CYCLE_COLUMNS",
+           "NO_BRANCH"]
 
 #: The status of a result with no branch.
 NO_BRANCH = "no branch found"
@@ -52,6 +53,9 @@ _TAIL_COLUMNS = ["floquet", "trivial", "stable", "kind"]
 #: Amplitude of ``y_w1`` of the first orbit of a branch [m]: small enough that the orbit is
 #: the Hopf eigenvector's, large enough that the shooting is well conditioned.
 FIRST_AMPLITUDE = 2e-4
+#: Where no orbit converges there, the first amplitude is quartered down to this share of it
+#: (a contact table's rolling-radius difference may jump within 0.2 mm of the centre).
+SMALLEST_FIRST = 1e-2
 #: Largest and smallest pseudo-arclength step (in the metric of _Scale: about 1 mm of
 #: amplitude or 1 m/s of speed per unit).
 MAX_STEP = 4.0
@@ -60,8 +64,9 @@ MIN_STEP = 1e-3
 #: update is below NEWTON_TOL.
 NEWTON_STEPS = 7
 NEWTON_TOL = 1e-7
-#: From the second iteration on, each update must be below this share of the one before
-#: (where the flange's kink is near the orbit, Newton's method may cycle instead).
+#: From the second iteration on (the third on a branch's first orbit), each update must be
+#: below this share of the one before (where the flange's kink is near the orbit, Newton's
+#: method may cycle instead).
 CONTRACTION = 0.5
 #: The step grows after a point that took at most EASY iterations, and shrinks by half after a
 #: failure or a turn of the tangent by more than MAX_TURN [rad].
@@ -471,9 +476,12 @@ class _Point:
     s: float = 0.0  # arclength from the branch's start
 
 
-def _newton(shoot, scale, z_pred, z_prev, tangent, ds, phase):
+def _newton(shoot, scale, z_pred, z_prev, tangent, ds, phase, first=False):
     """Newton's method on ``(F, phase, arclength) = 0`` from the predictor ``z_pred``; the
-    converged :class:`_Point` (its tangent oriented along ``tangent``) or None."""
+    converged :class:`_Point` (its tangent oriented along ``tangent``) or None. The ``first``
+    orbit of a branch must contract from the third iteration on only (the Hopf point's
+    neighbouring pair of a second bogie slows the first iterations: measured on
+    ``manchester``, whose two crossings are 0.5 m/s apart)."""
     n = shoot.n
     f_ref, x_ref = phase
     row = scale.row(tangent)
@@ -504,7 +512,7 @@ def _newton(shoot, scale, z_pred, z_prev, tangent, ds, phase):
         size = scale.norm(step)
         if size > 4.0 * max(ds, scale.norm(z_pred - z_prev)) + 1.0:
             return None  # diverging
-        if iteration >= 2 and size > CONTRACTION * last:
+        if iteration >= (3 if first else 2) and size > CONTRACTION * last:
             return None  # not converging: at a corner, Newton's method cycles
         last = size
         if size < NEWTON_TOL:
@@ -577,6 +585,15 @@ def _hopf_start(model, speed, frequency):
     z0 = np.concatenate([np.zeros(n), [period, speed]])
     tangent = np.concatenate([q.real, [0.0, 0.0]])
     return sigma, z0, tangent, (-omega * q.imag, np.zeros(n)), period
+
+
+def centre_vehicle(vehicle, model):
+    """The vehicle whose linear model is ``model``'s linearisation at the centred run (its
+    Hopf crossings start the branches): ``vehicle`` itself with uniform geometry; with a
+    contact table, its conicity and gravitational stiffness at the centre
+    (:meth:`~railss.model.nonlinear.NonlinearWheelRail.centre_parameters`)."""
+    centre = model.law.centre_parameters(vehicle.chi_s)
+    return vehicle.replace(**centre) if centre else vehicle
 
 
 def _is_linear(model):
@@ -693,15 +710,19 @@ def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar):
         if len(points) >= max_points:
             return points, kinds, f"max points ({max_points})"
         point = _newton(shoot, scale, _predict(scale, previous, older, step), previous.z,
-                        previous.tangent, step, phase)
+                        previous.tangent, step, phase, first=not points)
         why = "Newton failed" if point is None else _refused(point, previous, step, scale, n_w)
         if why is not None:
             if point is None and shoot.grid is None:  # the grid's own integration failed
                 return points, kinds, (f"the integration failed near {previous.z[n + 1]:.4g} "
                                        "m/s")
-            if not points:
-                return points, kinds, ("no branch: no periodic orbit near the Hopf point at "
-                                       f"{z0[n + 1]:.4g} m/s")
+            if not points:  # a smaller first orbit: a table's conicity may change within it
+                if step < 1.01 * SMALLEST_FIRST * scale.norm(first * tangent0):
+                    return points, kinds, ("no branch: no periodic orbit near the Hopf point "
+                                           f"at {z0[n + 1]:.4g} m/s")
+                step *= 0.25
+                shoot.grid = None
+                continue
             step *= 0.5
             if step < MIN_STEP:
                 return points, kinds, (f"step too small near {previous.z[n + 1]:.4g} m/s "
@@ -716,7 +737,7 @@ def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar):
                                    else f"range end (v_min = {v_min:g} m/s)")
         if amplitudes.max() > limit:
             return points, kinds, f"derailment (amplitude beyond {1000 * limit:.1f} mm)"
-        if points and (amplitudes[0] < 0.5 * FIRST_AMPLITUDE
+        if points and (amplitudes[0] < 0.5 * _amplitudes(points[0], n_w)[0]
                        or np.dot(point.z[:n] / sigma, previous.z[:n] / sigma) < 0):
             return points, kinds, f"back to the centred run near {v:.4g} m/s"
         if points and (point.tangent[n + 1] > 0) != (previous.tangent[n + 1] > 0):
@@ -773,7 +794,12 @@ class LimitCycles(ResultTable):
         The wheel-rail settings (docs/nonlinear.md "Settings"); ``flange_clearance`` [m],
         ``flange_stiffness`` [N/m].
     linear_speed : float or None
-        The linear critical speed [m/s]: the lowest crossing into instability in the range.
+        The linear critical speed of the centred run [m/s]: the lowest crossing into
+        instability in the range of the nonlinear model's linearisation there
+        (:func:`centre_vehicle`). It is the vehicle's own linear critical speed with uniform
+        geometry; with a contact table it is that of the table's conicity at the centre (for
+        ``manchester`` 0.111, against the 0.177 at 3 mm of its linear model: 90.0 against
+        77.4 m/s).
     status : str
         ``"found"``, or :data:`NO_BRANCH` (``"no branch found"``) with an empty table.
     stopped : tuple of str
@@ -952,7 +978,9 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
     model = nonlinear_model_of(vehicle, wheel_rail)
     law = model.law
     n, n_w = len(model.states), len(model.lateral)
-    crossings = hopf_crossings(vehicle, v_min, v_max).to_pandas()
+    # the Hopf points of the nonlinear model's own centred run: a contact table's conicity at
+    # the centre, not the vehicle's (an equivalent conicity at some amplitude)
+    crossings = hopf_crossings(centre_vehicle(vehicle, model), v_min, v_max).to_pandas()
     rising = crossings[crossings["direction"] > 0]
     linear_speed = float(rising["speed"].iloc[0]) if len(rising) else None
     hopf = crossings[crossings["kind"] == "hopf"]

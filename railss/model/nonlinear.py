@@ -224,6 +224,28 @@ class NonlinearWheelRail:
         """Indices of the wheelsets' ``psi`` in the coordinates."""
         return np.array([psi for _, psi in self.bodies.wheelset_coordinates])
 
+    def centre_parameters(self, chi_s):
+        """The contact keys of the linear model that equals this law's linearisation at the
+        centred run (docs/nonlinear.md "The equations, and the linearisation"): none for the
+        uniform geometry (the vehicle's own); for a table ``gamma = delta_r'(0)/2`` and ``c_g
+        = k_gy / (1 - chi_s)``, ``k_gy = F_n'(0) - f23 d(s_L sigma_L + s_R sigma_R)/dy (0)``.
+
+        Parameters
+        ----------
+        chi_s : float
+            The vehicle's spin reduction factor [-].
+
+        Returns
+        -------
+        dict
+            ``{}`` or ``{"gamma": [-], "c_g": [N/m]}``, for :meth:`railss.Vehicle.replace`.
+        """
+        if self.geometry == "uniform":
+            return {}
+        _, slopes = self.profile(np.zeros(()), slopes=True)
+        k_gy = float(slopes[1]) - self.f23 * float(slopes[2] + slopes[3])
+        return {"gamma": float(slopes[0]) / 2.0, "c_g": k_gy / (1.0 - chi_s)}
+
     @functools.cached_property
     def _linear_rows(self):
         """The creep forces before saturation and the yaw moment's unsaturated part as one
