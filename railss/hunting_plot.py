@@ -8,15 +8,17 @@ each takes ``ax=`` and returns its matplotlib Figure.
 """
 
 import math
+import re
 
 import numpy as np
 import pandas as pd
 from matplotlib.lines import Line2D
 
+from . import _validate
 from ._plotting import figure_and_axes
 from ._results import context_value
 
-__all__ = ["bifurcation_plot", "ramp_down_plot"]
+__all__ = ["bifurcation_plot", "limit_cycle_plot", "ramp_down_plot"]
 
 KMH = 3.6  # km/h per m/s
 _MARKERS = {"hopf": ("o", "white", "Hopf point"), "fold": ("D", "gold", "fold"),
@@ -260,4 +262,108 @@ def ramp_down_plot(ramp, ax=None):
     more, more_labels = forces.get_legend_handles_labels()
     ax.legend(lines + more, labels + more_labels, loc="upper right", fontsize="small")
     ax.grid(True, alpha=0.3)
+    return fig
+
+
+def limit_cycle_plot(cycles, i=None, ax=None, *, orbit=None):
+    """One limit cycle over one period: every wheelset's lateral displacement ``y_w1`` ..
+    [mm] against time [s], the flange clearance marked.
+
+    Parameters
+    ----------
+    cycles : LimitCycles, NonlinearCriticalSpeed or pandas.DataFrame
+        From :func:`railss.limit_cycles` or :func:`railss.nonlinear_critical_speed`; or the
+        cycles' ``to_pandas()`` (read back from a file) when ``orbit`` is given.
+    i : int, optional
+        The row of the table to draw; default :func:`railss.study.hunting_cycle`: the stable
+        cycle nearest the middle between the nonlinear and the linear critical speeds, where
+        the linear model says the vehicle is stable but it hunts on this cycle.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on.
+    orbit : control.TimeResponseData, optional
+        Row ``i``'s periodic solution, ``cycles.orbit(i)``, when already computed (the
+        report's); else it is computed here (one period of :func:`railss.simulate_nonlinear`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Each wheelset's line has gid ``"y_w1"`` .. (x: time [s], y: displacement [mm]), the
+        flange clearance's lines gid ``"flange"``.
+
+    Raises
+    ------
+    ValueError
+        No stable cycle to draw by default, a row not in the table, a table without orbits
+        and no ``orbit``.
+    """
+    from .study import hunting_cycle  # the report's choice of cycle, one policy for both
+
+    if hasattr(cycles, "cycles"):  # a NonlinearCriticalSpeed
+        if cycles.cycles is None:
+            raise ValueError("limit_cycle_plot: a ramp-down result has no limit cycles; give "
+                             "railss.limit_cycles's result or the continuation's")
+        cycles = cycles.cycles
+    table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
+        drop=True)
+    if not {"speed", "period", "stable", "kind"} <= set(table.columns):
+        raise ValueError("limit_cycle_plot: give railss.limit_cycles's result, "
+                         "railss.nonlinear_critical_speed's or the cycles' to_pandas(); got a "
+                         f"table with columns {list(table.columns)}")
+    if i is None:
+        i = hunting_cycle(table)
+        if i is None:
+            raise ValueError("limit_cycle_plot: no stable cycle to draw (none on the branches "
+                             "found); give i= to draw an unstable one")
+    i = _validate.count(i, "i", minimum=0)
+    if i >= len(table):
+        raise ValueError(f"i must be a row of the table, 0 .. {len(table) - 1}, got {i}")
+    if orbit is None:
+        if isinstance(cycles, pd.DataFrame):
+            raise ValueError("limit_cycle_plot: a table read back from a file has no orbits; "
+                             "give orbit= (LimitCycles.orbit(i)) or the LimitCycles")
+        orbit = cycles.orbit(i)
+    labels = list(orbit.output_labels)
+    wheelsets = sorted((name for name in labels if re.fullmatch(r"y_w\d+", name)),
+                       key=lambda name: int(name[3:]))
+    if not wheelsets:
+        raise ValueError(f"limit_cycle_plot: the orbit has no wheelset displacement y_w1 ..; "
+                         f"its outputs are {labels}")
+    row = table.iloc[i]
+    speed, period = float(row["speed"]), float(row["period"])
+    fig, ax = figure_and_axes(ax, (9.5, 5.0))
+    time = np.asarray(orbit.time, dtype=float)
+    for k, name in enumerate(wheelsets):
+        # each later wheelset thinner and dashed: in-phase bogies' wheelsets coincide
+        line, = ax.plot(time, 1000.0 * np.asarray(orbit.outputs[labels.index(name)]),
+                        color=f"C{k}", linewidth=max(2.8 - 0.55 * k, 0.8),
+                        linestyle=("-", "--", "-.", ":")[k % 4],
+                        label=f"wheelset {name[3:]} ({name})")
+        line.set_gid(name)
+    clearance = context_value(table, "flange_clearance")
+    if clearance is not None and math.isfinite(float(clearance)):
+        for sign in (1, -1):
+            line = ax.axhline(sign * 1000.0 * float(clearance), color="0.4", linestyle="--",
+                              linewidth=0.9, label=(f"flange clearance \u00b1"
+                                                    f"{1000.0 * float(clearance):.1f} mm"
+                                                    if sign > 0 else None))
+            line.set_gid("flange")
+    ax.axhline(0.0, color="0.75", linewidth=0.6)
+    ax.set_xlim(time[0], time[-1])
+    ax.set_xlabel("time over one period [s]")
+    ax.set_ylabel("lateral displacement of the wheelsets [mm]")
+    stable = str(row["stable"]).lower() in ("true", "1")
+    vehicle = context_value(table, "vehicle", "")
+    linear = context_value(table, "linear_speed")
+    where = ""
+    if linear is not None and math.isfinite(float(linear)):
+        gap = float(linear) - speed
+        where = (f", {gap:.2f} m/s below the linear critical speed" if gap > 0 else
+                 f", {-gap:.2f} m/s above the linear critical speed")
+    ax.set_title(f"{vehicle + ': ' if vehicle else ''}{'stable' if stable else 'unstable'} "
+                 f"limit cycle at {_speed_text(speed)}{where}\nperiod {period:.4f} s "
+                 f"({1.0 / period:.3f} Hz), largest |y_w1| "
+                 f"{1000.0 * float(row['amplitude']):.2f} mm (row {i} of the table)",
+                 fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     return fig

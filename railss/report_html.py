@@ -45,7 +45,7 @@ import numpy as np
 import pandas as pd
 from matplotlib import pyplot as plt
 
-from . import _files, contact_plot, response_plot, stability_plot
+from . import _files, contact_plot, hunting_plot, response_plot, stability_plot
 from ._progress import progress_bar
 from .config import defaults
 from .response import CARBODY_OUTPUTS, WHEELSET_OUTPUTS
@@ -191,7 +191,8 @@ def _headline(results):
     windows = [(b, a) for (_, b), (a, _) in zip(result.intervals, result.intervals[1:])]
     return _Section("headline", "Headline: the critical speed", [_Text("headline", {
         "result": result, "windows": windows,
-        "default_v_min": defaults["study.v_range"][0]})])
+        "default_v_min": defaults["study.v_range"][0],
+        "nonlinear": results.nonlinear_critical_speed, "ramp": results.nonlinear_ramp})])
 
 
 def _parameters(results):
@@ -504,8 +505,99 @@ def _contact(results):
                speeds, shown)])
 
 
+def _orbit_frame(orbit, row, i):
+    """The drawn cycle's data: ``time`` [s] and every output of the orbit (``y_w1`` .. [m],
+    ``psi_w1`` .. [rad], their rates, the guiding forces ``Y_1`` .. [N], ``v`` [m/s]), with
+    its row of the branch table (``row``, ``branch``, ``speed`` [m/s], ``period`` [s])."""
+    frame = pd.DataFrame({"time": orbit.time})
+    for name, values in zip(orbit.output_labels, orbit.outputs):
+        frame[name] = values
+    frame["row"], frame["branch"] = i, int(row["branch"])
+    frame["cycle_speed"], frame["period"] = float(row["speed"]), float(row["period"])
+    return frame
+
+
+def _nonlinear(results):
+    """The nonlinear hunting (docs/limit_cycles.md), or None (no section) when the study had
+    it off: the vehicle has no ``[wheel_rail]`` table, or ``nonlinear=False``."""
+    study, result = results.study, results.nonlinear_critical_speed
+    title = "Nonlinear hunting"
+    if result is None:
+        if study.nonlinear_skipped is None:
+            return None
+        return _Section("nonlinear", title, [_Text("nonlinear_skipped", {
+            "why": study.nonlinear_skipped, "vehicle": results.vehicle.name})])
+    cycles, ramp, i = result.cycles, results.nonlinear_ramp, results.nonlinear_cycle
+    table = cycles.to_pandas()
+    frame = result.to_pandas()
+    frame["ramp_status"] = ramp.status if ramp is not None else "not run"
+    frame["ramp_speed"] = ramp.speed if ramp is not None else math.nan
+    frame["ramp_rate"] = ramp.rate if ramp is not None else math.nan
+    kmh = 3.6
+    rows = [("linear critical speed", result.linear_speed, "m/s", "the Hopf crossing"),
+            ("nonlinear critical speed", result.speed, "m/s",
+             "the lowest speed of a stable cycle (continuation)"),
+            ("gap", result.gap, "m/s", "linear minus nonlinear"),
+            ("Hopf bifurcation", result.hopf or "\u2013", "", "from the branch's first cycles"),
+            ("stable cycle at the nonlinear critical speed: amplitude of y_w1",
+             math.nan if result.amplitude is None else result.amplitude * 1e3, "mm", ""),
+            ("its frequency", result.frequency, "Hz", ""),
+            ("ramp-down: hunting stops at", math.nan if ramp is None or ramp.status != "stopped"
+             else ramp.speed, "m/s", ramp.status if ramp is not None else "not run")]
+    decimals = {"m/s": 2, "km/h": 1, "mm": 2, "Hz": 3}
+
+    def text(value, unit, scale=1.0):  # speeds to 0.01 m/s, as the headline gives them
+        if value is None or isinstance(value, float) and not math.isfinite(value):
+            return "\u2013"
+        return value if isinstance(value, str) else f"{value * scale:.{decimals[unit]}f}"
+
+    shown = pd.DataFrame({
+        "quantity": [r[0] for r in rows], "value": [text(v, u) for _, v, u, _ in rows],
+        "[km/h]": [text(v, "km/h", kmh) if u == "m/s" else "" for _, v, u, _ in rows],
+        "unit": [r[2] for r in rows], "note": [r[3] for r in rows]})
+    special = table[table["kind"].fillna("") != ""]
+    cycle = None
+    if i is not None:
+        row = table.iloc[i]
+        cycle = {"i": i, "speed": float(row["speed"]), "amplitude": float(row["amplitude"]),
+                 "frequency": float(row["frequency"]), "floquet": float(row["floquet"]),
+                 "kind": row["kind"] or "", "below": (result.linear_speed is not None
+                                                      and row["speed"] < result.linear_speed)}
+    values = {
+        "result": result, "cycles": cycles, "ramp": ramp, "note": results.nonlinear_ramp_note,
+        "cycle": cycle, "n": len(table), "folds": int((special["kind"] == "fold").sum()),
+        "start": defaults["ramp_down.start"],
+        "clearance_mm": (cycles.flange_clearance * 1e3 if math.isfinite(cycles.flange_clearance)
+                         else None)}
+    parts = [_Text("nonlinear", values),
+             _Table("nonlinear_critical_speed", "Linear and nonlinear critical speeds",
+                    frame, shown),
+             _Figure("bifurcation", "Bifurcation diagram: the amplitude of the leading "
+                     "wheelset's limit cycles against speed, stable solid, unstable dashed, "
+                     "the Hopf and fold points marked, both critical speeds drawn"
+                     + (", and the ramp-down (grey; its vertical piece is the run-in at the "
+                        "start speed) over it." if ramp is not None else "."),
+                     hunting_plot.bifurcation_plot(result, ramp=ramp),
+                     ("limit_cycles",) + (("ramp_down",) if ramp is not None else ())),
+             _Data("limit_cycles", table)]
+    if ramp is not None:
+        parts.append(_Data("ramp_down", ramp.to_pandas()))
+    if cycle is not None:
+        row = table.iloc[i]
+        parts += [_Figure("limit_cycle", f"The {'stable' if row['stable'] else 'unstable'} "
+                          f"limit cycle at {row['speed']:.2f} m/s (row {i} of "
+                          "data/limit_cycles.csv) over one period: the lateral displacement "
+                          "of every wheelset; dashed, the flange clearance.",
+                          hunting_plot.limit_cycle_plot(result, i,
+                                                        orbit=results.nonlinear_orbit),
+                          ("limit_cycle",)),
+                  _Data("limit_cycle", _orbit_frame(results.nonlinear_orbit, row, i))]
+    return _Section("nonlinear", title, parts)
+
+
 #: The sections of the page, in order: (key, builder); the provenance section comes last.
-#: A builder may return None: no such section for these results (no contact pair).
+#: A builder may return None: no such section for these results (no contact pair, no
+#: nonlinear hunting).
 SECTIONS = [
     ("headline", _headline),
     ("vehicle", _parameters),
@@ -515,6 +607,7 @@ SECTIONS = [
     ("conicity", _conicity),
     ("map", _map),
     ("contact", _contact),
+    ("nonlinear", _nonlinear),
     ("sensitivity", _sensitivity),
     ("bode", _bode),
     ("time", _time_responses),
@@ -657,7 +750,22 @@ def _summary(results):
             "tol": result.tol, "mode_table_speeds": list(results.mode_speeds),
             "bode_speeds": list(results.bode_speeds),
             "time_speeds": list(results.time_speeds), "ride_index": results.ride_headline,
+            "nonlinear": _nonlinear_summary(results),
             "compute_s": round(results.elapsed, 3)}
+
+
+def _nonlinear_summary(results):
+    """The nonlinear headline of data/summary.json, or None without the nonlinear part."""
+    result, ramp = results.nonlinear_critical_speed, results.nonlinear_ramp
+    if result is None:
+        return None
+    row = {key: getattr(result, key) for key in ("status", "speed", "linear_speed", "gap",
+                                                 "amplitude", "frequency", "hopf", "method")}
+    row.update(ramp_status=ramp.status if ramp is not None else "not run",
+               ramp_speed=ramp.speed if ramp is not None else None,
+               ramp_rate=ramp.rate if ramp is not None else None)
+    return {key: _finite(value) if isinstance(value, float) else value
+            for key, value in row.items()}
 
 
 # -- the reproducing command -----------------------------------------------------------------
@@ -674,7 +782,11 @@ def reproducing_command(vehicle_arg, out, study):
     """The shell command that reproduces the report: ``railss report ...`` when the options
     are the command line's, else the equivalent Python call."""
     cli = ["railss", "report", "--vehicle", vehicle_arg, "--out", str(out)]
-    representable = study.mode_speeds is None and study.sensitivity_parameters is None
+    # the nonlinear options are the API's (the command line's report has them at default)
+    representable = (study.mode_speeds is None and study.sensitivity_parameters is None
+                     and study.ramp_rate is None
+                     and study.nonlinear == bool(study.vehicle.wheel_rail
+                                                 and study.nonlinear_skipped is None))
     for grid, (flag_lo, flag_hi), n, default in (
             (study.speeds, ("--v-min", "--v-max"), defaults["study.n_speeds"],
              defaults["study.v_range"]),
@@ -702,6 +814,10 @@ def reproducing_command(vehicle_arg, out, study):
         if getattr(study, key) is not None:
             args.append(f"{key}={list(getattr(study, key))!r}")
     args.append(f"track={study.track!r}")
+    if study.vehicle.wheel_rail and not study.nonlinear and study.nonlinear_skipped is None:
+        args.append("nonlinear=False")
+    if study.ramp_rate is not None:
+        args.append(f"ramp_rate={study.ramp_rate!r}")
     code = f"import numpy as np; from railss import report; report({', '.join(args)})"
     return shlex.join(["python", "-c", code])
 

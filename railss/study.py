@@ -23,12 +23,15 @@ import pandas as pd
 
 from . import _validate
 from ._progress import progress_bar
+from ._results import context_value
 from .config import defaults
 from .contact import (ContactGeometry, EquivalentConicity, contact_geometry,
                       equivalent_conicity)
 from .contact.parameters import PARAMETER_Y
+from .hunting import NonlinearCriticalSpeed, RampDown, nonlinear_critical_speed, ramp_down
 from .model import layout_coordinates, linear_model, state_space
-from .response import (CARBODY_OUTPUTS, WHEELSET_OUTPUTS, UnstableWarning,
+from .model.nonlinear_system import nonlinear_model_of
+from .response import (CARBODY_OUTPUTS, WHEELSET_OUTPUTS, DerailmentError, UnstableWarning,
                        check_frequency_response_size, check_simulation_size, default_dt,
                        frequency_response, rms_response, ride_index, simulate)
 from .stability import (AmplitudeSweep, critical_speed, critical_speed_amplitude,
@@ -39,7 +42,7 @@ from .track import random_profile, track_psd
 from .vehicle_file import load_vehicle
 
 __all__ = ["StabilityStudy", "StabilityResults", "speed_grid", "conicity_grid",
-           "TIME_OUTPUTS"]
+           "hunting_cycle", "TIME_OUTPUTS"]
 
 #: Outputs of the time responses (those the vehicle's layout has).
 TIME_OUTPUTS = ("y_w1", "psi_w1", "y_c_ddot")
@@ -105,6 +108,50 @@ def _grid(values, name, positive):
     if not positive and grid[0] < 0:
         raise ValueError(f"{name} must not be negative, got {grid[0]:g}")
     return grid
+
+
+def hunting_cycle(cycles):
+    """The row of the limit cycle that the report draws (:func:`railss.hunting_plot.limit_cycle_plot`'s
+    default): a stable cycle where the linear model says the vehicle is stable.
+
+    Among the stable cycles below the linear critical speed (Hopf and fold points aside), the
+    one whose speed is nearest the middle of the gap between the nonlinear and the linear
+    critical speeds: there the centred run is stable to small disturbances by a margin of half
+    the gap, yet the vehicle hunts on that cycle after a large one, and its Floquet multipliers
+    are away from the fold's +1. Without such a cycle (a supercritical Hopf bifurcation: the
+    stable cycles lie above the linear critical speed), the stable cycle of the lowest speed.
+
+    Parameters
+    ----------
+    cycles : LimitCycles, NonlinearCriticalSpeed or pandas.DataFrame
+        From :func:`railss.limit_cycles` or :func:`railss.nonlinear_critical_speed`, or the
+        cycles' ``to_pandas()`` (read back from a file: ``linear_speed`` [m/s] from its
+        constant column).
+
+    Returns
+    -------
+    int or None
+        A row of the table (for :meth:`LimitCycles.orbit`), or None when no cycle is stable.
+    """
+    if isinstance(cycles, NonlinearCriticalSpeed):
+        cycles = cycles.cycles
+    table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
+        drop=True)
+    if not len(table):
+        return None
+    speed = table["speed"].to_numpy(float)
+    stable = table["stable"].astype(str).str.lower().isin(("true", "1")).to_numpy()
+    kind = table["kind"].fillna("").astype(str).to_numpy()
+    candidates = stable & (kind != "hopf")  # a Hopf point's orbit is the centred run
+    if not candidates.any():
+        return None
+    linear = context_value(table, "linear_speed")
+    if linear is not None and math.isfinite(float(linear)):
+        between = candidates & (kind == "") & (speed < float(linear))
+        if between.any():
+            middle = (speed[stable].min() + float(linear)) / 2
+            return int(np.flatnonzero(between)[np.argmin(np.abs(speed[between] - middle))])
+    return int(np.flatnonzero(candidates)[np.argmin(speed[candidates])])
 
 
 def _bode_hz(value):
@@ -192,6 +239,23 @@ class StabilityResults:
         :func:`railss.critical_speed_amplitude` on that conicity over the study's speed range:
         ``amplitude`` [m], ``conicity`` [-], ``critical_speed`` [m/s], ``frequency`` [Hz],
         ``mode``, ``status``. None without a pair.
+    nonlinear_critical_speed : NonlinearCriticalSpeed or None
+        When the study's ``nonlinear`` is on (the vehicle has a ``[wheel_rail]`` table):
+        :func:`railss.nonlinear_critical_speed` by continuation from ``study.v_min`` (its
+        ``cycles`` the branches, its ``speed``, ``linear_speed`` and ``gap`` [m/s]). None
+        otherwise.
+    nonlinear_ramp : RampDown or None
+        :func:`railss.ramp_down` from 1.1 times that linear critical speed
+        (``defaults["ramp_down.start"]``) at ``study.ramp_rate``; None when the nonlinear part
+        is off, or when the ramp was not run or derailed (``nonlinear_ramp_note`` says which).
+    nonlinear_ramp_note : str or None
+        Why there is no ramp-down although the nonlinear part is on, else None.
+    nonlinear_cycle : int or None
+        The row of the branch table whose cycle is drawn (:func:`hunting_cycle`); None without
+        a stable cycle.
+    nonlinear_orbit : control.TimeResponseData or None
+        That cycle over one period (:meth:`railss.LimitCycles.orbit`): time [s], outputs
+        ``y_w1 ..`` [m], ``psi_w1 ..`` [rad], their rates, the guiding forces ``Y_1 ..`` [N].
     """
 
     study: "StabilityStudy"
@@ -213,6 +277,11 @@ class StabilityResults:
     contact_geometry: ContactGeometry | None = None
     contact_conicity: EquivalentConicity | None = None
     contact_critical_speed: AmplitudeSweep | None = None
+    nonlinear_critical_speed: NonlinearCriticalSpeed | None = None
+    nonlinear_ramp: RampDown | None = None
+    nonlinear_ramp_note: str | None = None
+    nonlinear_cycle: int | None = None
+    nonlinear_orbit: object = None
 
     @property
     def vehicle(self):
@@ -284,6 +353,16 @@ class StabilityStudy:
         Wheelset lateral amplitudes [m] of the equivalent conicity and the critical speed
         versus amplitude, computed only when the vehicle has a contact pair (docs/contact.md
         section 6). Default 0.5 to 8 mm every 0.5 mm.
+    nonlinear : bool or None, optional
+        The nonlinear hunting (limit cycles by continuation, the nonlinear critical speed, a
+        ramp-down; docs/limit_cycles.md) with the settings of the vehicle's ``[wheel_rail]``
+        table. None (default): when the vehicle has that table; its settings incomplete, the
+        part is skipped and :attr:`nonlinear_skipped` says why. True: needs the table and
+        complete settings (refused otherwise). False: never. Slow: seconds to minutes.
+    ramp_rate : float, optional
+        Deceleration of the ramp-down [m/s per s], > 0; default :func:`railss.ramp_down`'s
+        (1 m/s per s, the published practice; a faster ramp is shorter and lags the fold
+        more).
 
     Raises
     ------
@@ -294,7 +373,7 @@ class StabilityStudy:
     def __init__(self, vehicle, speeds=None, conicities=None, *, bode_speeds=None,
                  time_speeds=None, mode_speeds=None, track=None, n_speeds=None,
                  sensitivity_parameters=None, bode_hz=None, duration=None, growth_limit=None,
-                 track_seed=None, contact_amplitudes=None):
+                 track_seed=None, contact_amplitudes=None, nonlinear=None, ramp_rate=None):
         #: How the vehicle was given, when by name or file (the report's command repeats it).
         self.source = str(vehicle) if isinstance(vehicle, (str, os.PathLike)) else None
         self.vehicle = load_vehicle(vehicle)
@@ -345,6 +424,33 @@ class StabilityStudy:
             raise ValueError(f"contact_amplitudes must be in (0, 0.05] m, got "
                              f"{self.contact_amplitudes[0]:g} to "
                              f"{self.contact_amplitudes[-1]:g} (millimetres? give metres)")
+        #: Whether run() computes the nonlinear hunting, and why not when the vehicle's
+        #: [wheel_rail] settings are incomplete (None otherwise).
+        self.nonlinear, self.nonlinear_skipped = self._nonlinear(nonlinear)
+        self.ramp_rate = (None if ramp_rate is None else _validate.number(
+            ramp_rate, "ramp_rate", "m/s per s", positive=True))
+
+    def _nonlinear(self, nonlinear):
+        """``(on, why skipped)``: the nonlinear option resolved against the vehicle's
+        ``[wheel_rail]`` table, its settings checked now (not after the linear results)."""
+        if not (nonlinear is None or isinstance(nonlinear, (bool, np.bool_))):
+            raise ValueError(f"nonlinear must be True, False or None (when the vehicle has a "
+                             f"[wheel_rail] table), got {_validate.show(nonlinear)}")
+        nonlinear, vehicle = None if nonlinear is None else bool(nonlinear), self.vehicle
+        if nonlinear is False or (nonlinear is None and not vehicle.wheel_rail):
+            return False, None
+        if not vehicle.wheel_rail:
+            raise ValueError(f"nonlinear=True needs the vehicle's [wheel_rail] table (the "
+                             f"settings of the nonlinear wheel-rail forces: friction, "
+                             f"creep_law, geometry, flange_clearance, flange_stiffness); "
+                             f"{vehicle.name!r} has none")
+        try:
+            nonlinear_model_of(vehicle, {})
+        except ValueError as error:
+            if nonlinear:
+                raise ValueError(f"nonlinear=True: {error}") from None
+            return False, str(error)
+        return True, None
 
     def __repr__(self):
         return (f"StabilityStudy({self.vehicle.name!r}, {len(self.speeds)} speeds "
@@ -418,6 +524,8 @@ class StabilityStudy:
                  "sensitivity", "modes", "frequency responses", "time responses", "ride index"]
         if vehicle.contact_pair:
             steps.append("contact")
+        if self.nonlinear:
+            steps += ["limit cycles", "ramp-down"]
         bar = progress_bar(total=len(steps), desc="railss study", unit="step", leave=False,
                            progress=progress)
         begun = []
@@ -471,6 +579,11 @@ class StabilityStudy:
             if vehicle.contact_pair:
                 next_step()
                 contact = self._contact()
+            nonlinear = dict.fromkeys(("nonlinear_critical_speed", "nonlinear_ramp",
+                                       "nonlinear_ramp_note", "nonlinear_cycle",
+                                       "nonlinear_orbit"))
+            if self.nonlinear:
+                nonlinear.update(self._hunting(next_step))
             bar.update(1)
         finally:
             bar.close()
@@ -481,7 +594,32 @@ class StabilityStudy:
             bode_speeds=tuple(bode_speeds), time_speeds=tuple(time_speeds),
             speed_labels=labels, growth_rate=rates, elapsed=time.perf_counter() - started,
             contact_geometry=contact[0], contact_conicity=contact[1],
-            contact_critical_speed=contact[2])
+            contact_critical_speed=contact[2], **nonlinear)
+
+    def _hunting(self, next_step):
+        """The nonlinear hunting: the branches and the nonlinear critical speed, the cycle the
+        report draws, and the ramp-down (docs/limit_cycles.md)."""
+        vehicle = self.vehicle
+        next_step()
+        result = nonlinear_critical_speed(vehicle, v_min=self.v_min)
+        cycle = hunting_cycle(result)
+        orbit = None if cycle is None else result.cycles.orbit(cycle)
+        next_step()
+        ramp, note = None, None
+        if result.linear_speed is None:
+            note = (f"no linear critical speed from {self.v_min:g} m/s up to "
+                    f"{defaults['critical_speed.v_max']:g} m/s, so no speed above it to "
+                    f"start from")
+        else:
+            options = {} if self.ramp_rate is None else {"rate": self.ramp_rate}
+            try:
+                ramp = ramp_down(vehicle, defaults["ramp_down.start"] * result.linear_speed,
+                                 **options)
+            except DerailmentError as error:  # a result in words, not a failed report
+                note = f"it derailed: {error}"
+        return {"nonlinear_critical_speed": result, "nonlinear_ramp": ramp,
+                "nonlinear_ramp_note": note, "nonlinear_cycle": cycle,
+                "nonlinear_orbit": orbit}
 
     def _contact(self):
         """The vehicle's wheel/rail pair: its geometry, conicity and critical speed versus
