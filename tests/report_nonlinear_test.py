@@ -19,7 +19,9 @@ import pandas as pd
 import pytest
 
 import railss
+import railss.study
 from railss import report_html
+from railss.response import DerailmentError
 from railss.hunting import LimitCycles, NonlinearCriticalSpeed, RampDown
 from railss.hunting_plot import bifurcation_plot, limit_cycle_plot
 from railss.study import StabilityStudy, hunting_cycle
@@ -393,9 +395,9 @@ def test_no_branch_found_is_said_in_words(tmp_path, quick):
     page = render(with_nonlinear(empty, ramp_of("still hunting", np.nan)), tmp_path / "r")
     text = words(section(page))
     assert "No branch of limit cycles was found" in text
-    assert "it found no branch: no branch found: the equations are linear" in text
+    assert "it found no branch (no branch found: the equations are linear" in text
     assert "the vehicle was still hunting at the ramp's end, 20.1 m/s" in text
-    assert "No cycle of the branches found is stable, so no limit cycle is drawn" in text
+    assert "Without a branch there is no limit cycle to draw" in text
     assert "No nonlinear critical speed: no branch found" in words(section(page, "headline"))
     assert not (tmp_path / "r" / "figures" / "limit_cycle.png").exists()
     # the empty table reloads to the same (empty) table
@@ -410,6 +412,7 @@ def test_no_stable_cycle_and_no_ramp_are_said_in_words(tmp_path, quick):
     text = words(section(page))
     assert "No cycle on the branch found is stable" in text
     assert "No ramp-down: it derailed: wheelset 1 at 20 mm." in text
+    assert "No cycle of the branches found is stable, so no limit cycle is drawn" in text
     assert not (tmp_path / "r" / "data" / "ramp_down.csv").exists()
     assert json.loads((tmp_path / "r" / "data" / "summary.json").read_text())["nonlinear"][
         "ramp_status"] == "not run"
@@ -422,3 +425,39 @@ def test_incomplete_settings_are_said_in_words(tmp_path, quick):
     page = render(results, tmp_path / "r")
     assert "nonlinear" in sections(tmp_path / "r")
     assert "not complete: flange_clearance is needed" in words(section(page))
+
+
+def test_a_ramp_that_does_not_hunt_is_said_in_words(tmp_path, quick):
+    page = render(with_nonlinear(cycles_of(SUBCRITICAL), ramp_of("no hunting", np.nan)),
+                  tmp_path / "r")
+    assert "the vehicle did not hunt at the start speed: the disturbance died out" in words(
+        section(page))
+
+
+@pytest.fixture
+def unstable_branch(monkeypatch):
+    """The study's continuation replaced by a hand-made branch without a stable cycle (the
+    study's own work on it is what is tested, not the continuation)."""
+    result = with_nonlinear(cycles_of(SUBCRITICAL.assign(stable=False))).nonlinear_critical_speed
+    monkeypatch.setattr(railss.study, "nonlinear_critical_speed", lambda *a, **k: result)
+    return result
+
+
+def test_a_derailing_ramp_is_a_note_not_a_failure(monkeypatch, unstable_branch):
+    def derails(vehicle, v_start, **options):
+        raise DerailmentError(f"wheelset 1 beyond its flange at {v_start:.1f} m/s")
+
+    monkeypatch.setattr(railss.study, "ramp_down", derails)
+    results = small_study(wheelset()).run(progress=False)
+    assert results.nonlinear_critical_speed is unstable_branch
+    assert results.nonlinear_ramp is None and results.nonlinear_cycle is None
+    assert results.nonlinear_ramp_note == "it derailed: wheelset 1 beyond its flange at 67.1 m/s"
+
+
+def test_no_linear_critical_speed_no_ramp(monkeypatch, unstable_branch):
+    monkeypatch.setattr(railss.study, "nonlinear_critical_speed",
+                        lambda *a, **k: dataclasses.replace(unstable_branch, linear_speed=None))
+    monkeypatch.setattr(railss.study, "ramp_down", None)  # not called
+    results = small_study(wheelset(), ramp_rate=2.0).run(progress=False)
+    assert results.nonlinear_ramp is None
+    assert results.nonlinear_ramp_note.startswith("no linear critical speed from 20 m/s")
