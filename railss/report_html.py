@@ -226,7 +226,8 @@ def _parameters(results):
 def _assumptions(results):
     vehicle = results.vehicle
     return _Section("assumptions", "Model assumptions and limits", [_Text("assumptions", {
-        "gamma": vehicle.gamma, "Q": vehicle.Q, "k_gy": vehicle.k_gy, "c_g": vehicle.c_g})])
+        "gamma": vehicle.gamma, "Q": vehicle.Q, "k_gy": vehicle.k_gy, "c_g": vehicle.c_g,
+        "nonlinear": results.nonlinear_critical_speed is not None})])
 
 
 def _provenance(results, command, generated, versions):
@@ -875,9 +876,11 @@ def _write_directory(out, force, fill):
 
 def render_page(results, sections, generated, versions):
     study = results.study
+    model = "railss linear lateral model" + (
+        " and its nonlinear hunting" if results.nonlinear_critical_speed is not None else "")
     return _environment().get_template("report.html").render(
         title=f"Lateral stability report: {results.vehicle.name}",
-        subtitle=f"railss linear lateral model, layout {results.vehicle.layout}, "
+        subtitle=f"{model}, layout {results.vehicle.layout}, "
                  f"{len(study.speeds)} speeds over {study.v_min:g}-{study.v_max:g} m/s",
         versions=versions, generated=generated, sections=sections)
 
@@ -971,7 +974,9 @@ def report(vehicle, out="report", *, speeds=None, conicities=None, bode_speeds=N
     out : str or path-like
         The report directory [default ``"report"``] (see :func:`write_report`).
     speeds, conicities, bode_speeds, time_speeds, track, **study_options
-        The choices of :class:`railss.StabilityStudy` (speeds [m/s], conicities [-]).
+        The choices of :class:`railss.StabilityStudy` (speeds [m/s], conicities [-]); a
+        vehicle with a ``[wheel_rail]`` table gets the section "Nonlinear hunting", a minute
+        and more of computing for a coach (``nonlinear=False`` leaves it out).
     quiet : bool
         Print nothing (default). Otherwise a progress bar on stderr when it is a terminal.
     force : bool

@@ -381,6 +381,8 @@ def test_a_subcritical_branch_and_a_ramp_that_stops(tmp_path, quick):
     assert "Nonlinear critical speed 60.0 m/s (216.0 km/h), 1.00 m/s below the linear one" \
         in headline
     assert "hunting stops at 57.3 m/s" in headline
+    assert 'the section "Nonlinear hunting" computes it' in page
+    assert "railss linear lateral model and its nonlinear hunting" in page
     manifest = json.loads((tmp_path / "r" / "data" / "manifest.json").read_text())
     assert {f["name"] for f in manifest["figures"] if f["section"] == "nonlinear"} == {
         "bifurcation", "limit_cycle"}
