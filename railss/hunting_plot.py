@@ -275,7 +275,7 @@ def limit_cycle_plot(cycles, i=None, ax=None, *, orbit=None):
         From :func:`railss.limit_cycles` or :func:`railss.nonlinear_critical_speed`; or the
         cycles' ``to_pandas()`` (read back from a file) when ``orbit`` is given.
     i : int, optional
-        The row of the table to draw; default :func:`railss.study.hunting_cycle`: the stable
+        The row of the table to draw; default :func:`railss.hunting.hunting_cycle`: the stable
         cycle nearest the middle between the nonlinear and the linear critical speeds, where
         the linear model says the vehicle is stable but it hunts on this cycle.
     ax : matplotlib.axes.Axes, optional
@@ -296,13 +296,16 @@ def limit_cycle_plot(cycles, i=None, ax=None, *, orbit=None):
         No stable cycle to draw by default, a row not in the table, a table without orbits
         and no ``orbit``.
     """
-    from .study import hunting_cycle  # the report's choice of cycle, one policy for both
+    from .hunting import hunting_cycle  # the report's choice of cycle, one policy for both
 
+    linear = None
     if hasattr(cycles, "cycles"):  # a NonlinearCriticalSpeed
         if cycles.cycles is None:
             raise ValueError("limit_cycle_plot: a ramp-down result has no limit cycles; give "
                              "railss.limit_cycles's result or the continuation's")
-        cycles = cycles.cycles
+        if i is None:
+            i = hunting_cycle(cycles)
+        linear, cycles = cycles.linear_speed, cycles.cycles
     table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
         drop=True)
     if not {"speed", "period", "stable", "kind"} <= set(table.columns):
@@ -353,7 +356,8 @@ def limit_cycle_plot(cycles, i=None, ax=None, *, orbit=None):
     ax.set_ylabel("lateral displacement of the wheelsets [mm]")
     stable = str(row["stable"]).lower() in ("true", "1")
     vehicle = context_value(table, "vehicle", "")
-    linear = context_value(table, "linear_speed")
+    if linear is None:
+        linear = context_value(table, "linear_speed")
     where = ""
     if linear is not None and math.isfinite(float(linear)):
         gap = float(linear) - speed

@@ -16,6 +16,7 @@ import dataclasses
 import math
 import os
 import time
+import typing
 import warnings
 
 import numpy as np
@@ -23,12 +24,10 @@ import pandas as pd
 
 from . import _validate
 from ._progress import progress_bar
-from ._results import context_value
 from .config import defaults
 from .contact import (ContactGeometry, EquivalentConicity, contact_geometry,
                       equivalent_conicity)
 from .contact.parameters import PARAMETER_Y
-from .hunting import NonlinearCriticalSpeed, RampDown, nonlinear_critical_speed, ramp_down
 from .model import layout_coordinates, linear_model, state_space
 from .model.nonlinear_system import nonlinear_model_of
 from .response import (CARBODY_OUTPUTS, WHEELSET_OUTPUTS, DerailmentError, UnstableWarning,
@@ -41,8 +40,11 @@ from .stability.parametric import check_map_size, sensitivity_parameters as sens
 from .track import random_profile, track_psd
 from .vehicle_file import load_vehicle
 
+if typing.TYPE_CHECKING:  # for the annotations: railss.hunting imports numba, when needed
+    from .hunting import NonlinearCriticalSpeed, RampDown
+
 __all__ = ["StabilityStudy", "StabilityResults", "speed_grid", "conicity_grid",
-           "hunting_cycle", "TIME_OUTPUTS"]
+           "TIME_OUTPUTS"]
 
 #: Outputs of the time responses (those the vehicle's layout has).
 TIME_OUTPUTS = ("y_w1", "psi_w1", "y_c_ddot")
@@ -108,50 +110,6 @@ def _grid(values, name, positive):
     if not positive and grid[0] < 0:
         raise ValueError(f"{name} must not be negative, got {grid[0]:g}")
     return grid
-
-
-def hunting_cycle(cycles):
-    """The row of the limit cycle that the report draws (:func:`railss.hunting_plot.limit_cycle_plot`'s
-    default): a stable cycle where the linear model says the vehicle is stable.
-
-    Among the stable cycles below the linear critical speed (Hopf and fold points aside), the
-    one whose speed is nearest the middle of the gap between the nonlinear and the linear
-    critical speeds: there the centred run is stable to small disturbances by a margin of half
-    the gap, yet the vehicle hunts on that cycle after a large one, and its Floquet multipliers
-    are away from the fold's +1. Without such a cycle (a supercritical Hopf bifurcation: the
-    stable cycles lie above the linear critical speed), the stable cycle of the lowest speed.
-
-    Parameters
-    ----------
-    cycles : LimitCycles, NonlinearCriticalSpeed or pandas.DataFrame
-        From :func:`railss.limit_cycles` or :func:`railss.nonlinear_critical_speed`, or the
-        cycles' ``to_pandas()`` (read back from a file: ``linear_speed`` [m/s] from its
-        constant column).
-
-    Returns
-    -------
-    int or None
-        A row of the table (for :meth:`LimitCycles.orbit`), or None when no cycle is stable.
-    """
-    if isinstance(cycles, NonlinearCriticalSpeed):
-        cycles = cycles.cycles
-    table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
-        drop=True)
-    if not len(table):
-        return None
-    speed = table["speed"].to_numpy(float)
-    stable = table["stable"].astype(str).str.lower().isin(("true", "1")).to_numpy()
-    kind = table["kind"].fillna("").astype(str).to_numpy()
-    candidates = stable & (kind != "hopf")  # a Hopf point's orbit is the centred run
-    if not candidates.any():
-        return None
-    linear = context_value(table, "linear_speed")
-    if linear is not None and math.isfinite(float(linear)):
-        between = candidates & (kind == "") & (speed < float(linear))
-        if between.any():
-            middle = (speed[stable].min() + float(linear)) / 2
-            return int(np.flatnonzero(between)[np.argmin(np.abs(speed[between] - middle))])
-    return int(np.flatnonzero(candidates)[np.argmin(speed[candidates])])
 
 
 def _bode_hz(value):
@@ -251,7 +209,7 @@ class StabilityResults:
     nonlinear_ramp_note : str or None
         Why there is no ramp-down although the nonlinear part is on, else None.
     nonlinear_cycle : int or None
-        The row of the branch table whose cycle is drawn (:func:`hunting_cycle`); None without
+        The row of the branch table whose cycle is drawn (:func:`railss.hunting.hunting_cycle`); None without
         a stable cycle.
     nonlinear_orbit : control.TimeResponseData or None
         That cycle over one period (:meth:`railss.LimitCycles.orbit`): time [s], outputs
@@ -277,8 +235,8 @@ class StabilityResults:
     contact_geometry: ContactGeometry | None = None
     contact_conicity: EquivalentConicity | None = None
     contact_critical_speed: AmplitudeSweep | None = None
-    nonlinear_critical_speed: NonlinearCriticalSpeed | None = None
-    nonlinear_ramp: RampDown | None = None
+    nonlinear_critical_speed: "NonlinearCriticalSpeed | None" = None
+    nonlinear_ramp: "RampDown | None" = None
     nonlinear_ramp_note: str | None = None
     nonlinear_cycle: int | None = None
     nonlinear_orbit: object = None
@@ -599,6 +557,9 @@ class StabilityStudy:
     def _hunting(self, next_step):
         """The nonlinear hunting: the branches and the nonlinear critical speed, the cycle the
         report draws, and the ramp-down (docs/limit_cycles.md)."""
+        # numba and the continuation: imported for a vehicle with [wheel_rail] only
+        from .hunting import hunting_cycle, nonlinear_critical_speed, ramp_down
+
         vehicle = self.vehicle
         next_step()
         result = nonlinear_critical_speed(vehicle, v_min=self.v_min)

@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import railss
-from railss.study import StabilityStudy, hunting_cycle
+from railss.hunting import hunting_cycle
+from railss.study import StabilityStudy
 
 VEHICLE = railss.load_vehicle("seed").replace(
     layout="wheelset", wheel_rail={"friction": 0.3, "flange_clearance": 0.0091,

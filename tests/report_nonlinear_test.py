@@ -24,7 +24,8 @@ from railss import report_html
 from railss.response import DerailmentError
 from railss.hunting import LimitCycles, NonlinearCriticalSpeed, RampDown
 from railss.hunting_plot import bifurcation_plot, limit_cycle_plot
-from railss.study import StabilityStudy, hunting_cycle
+from railss.hunting import hunting_cycle
+from railss.study import StabilityStudy
 from report_test import canned, check_files, quick_save
 
 #: The seed's wheel-rail settings of the issue's benchmark (scripts/bench_nonlinear.py).

@@ -14,9 +14,9 @@ Modules, each importing only those above it (docs/nonlinear.md, docs/limit_cycle
     by the ramp-down.
 """
 
-from .critical import NonlinearCriticalSpeed, nonlinear_critical_speed
+from .critical import NonlinearCriticalSpeed, hunting_cycle, nonlinear_critical_speed
 from .cycles import LimitCycles, limit_cycles
 from .ramp import RampDown, ramp_down
 
-__all__ = ["LimitCycles", "NonlinearCriticalSpeed", "RampDown", "limit_cycles",
-           "nonlinear_critical_speed", "ramp_down"]
+__all__ = ["LimitCycles", "NonlinearCriticalSpeed", "RampDown", "hunting_cycle",
+           "limit_cycles", "nonlinear_critical_speed", "ramp_down"]

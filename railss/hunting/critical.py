@@ -7,9 +7,11 @@ Hopf crossing (:func:`railss.limit_cycles`) or by the ramp-down test
 import dataclasses
 import math
 
+import numpy as np
 import pandas as pd
 
 from .. import _validate
+from .._results import context_value
 from ..config import defaults
 from ..stability import critical_speed
 from ..vehicle_file import load_vehicle
@@ -17,7 +19,7 @@ from ..model.nonlinear_system import nonlinear_model_of
 from .cycles import NO_BRANCH, LimitCycles, centre_vehicle, limit_cycles
 from .ramp import ramp_down
 
-__all__ = ["NonlinearCriticalSpeed", "nonlinear_critical_speed", "METHODS"]
+__all__ = ["NonlinearCriticalSpeed", "nonlinear_critical_speed", "hunting_cycle", "METHODS"]
 
 #: The methods of :func:`nonlinear_critical_speed`.
 METHODS = ("continuation", "ramp-down")
@@ -223,3 +225,49 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
     return NonlinearCriticalSpeed(
         status="critical", speed=float(lowest["speed"]), amplitude=float(lowest["amplitude"]),
         frequency=float(lowest["frequency"]), **found)
+
+
+def hunting_cycle(cycles):
+    """The row of the limit cycle that the report draws (:func:`railss.hunting_plot.limit_cycle_plot`'s
+    default): a stable cycle where the linear model says the vehicle is stable.
+
+    Among the stable cycles below the linear critical speed (Hopf and fold points aside), the
+    one whose speed is nearest the middle of the gap between the nonlinear and the linear
+    critical speeds: there the centred run is stable to small disturbances by a margin of half
+    the gap, yet the vehicle hunts on that cycle after a large one, and its Floquet multipliers
+    are away from the fold's +1. Without such a cycle (a supercritical Hopf bifurcation: the
+    stable cycles lie above the linear critical speed), the stable cycle of the lowest speed.
+
+    Parameters
+    ----------
+    cycles : LimitCycles, NonlinearCriticalSpeed or pandas.DataFrame
+        From :func:`railss.limit_cycles` or :func:`railss.nonlinear_critical_speed`, or the
+        cycles' ``to_pandas()`` (read back from a file: ``linear_speed`` [m/s] from its
+        constant column).
+
+    Returns
+    -------
+    int or None
+        A row of the table (for :meth:`LimitCycles.orbit`), or None when no cycle is stable.
+    """
+    linear = None
+    if isinstance(cycles, NonlinearCriticalSpeed):  # its own (the vehicle's) linear speed
+        linear, cycles = cycles.linear_speed, cycles.cycles
+    table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
+        drop=True)
+    if not len(table):
+        return None
+    speed = table["speed"].to_numpy(float)
+    stable = table["stable"].astype(str).str.lower().isin(("true", "1")).to_numpy()
+    kind = table["kind"].fillna("").astype(str).to_numpy()
+    candidates = stable & (kind != "hopf")  # a Hopf point's orbit is the centred run
+    if not candidates.any():
+        return None
+    if linear is None:
+        linear = context_value(table, "linear_speed")
+    if linear is not None and math.isfinite(float(linear)):
+        between = candidates & (kind == "") & (speed < float(linear))
+        if between.any():
+            middle = (speed[stable].min() + float(linear)) / 2
+            return int(np.flatnonzero(between)[np.argmin(np.abs(speed[between] - middle))])
+    return int(np.flatnonzero(candidates)[np.argmin(speed[candidates])])
