@@ -22,7 +22,9 @@ Keys are ``"topic.name"``:
     differences of them are taken).
 ``parameter_study.*``
     ``n_grid``: the grid speeds of each variant's critical-speed search in
-    :func:`railss.parameter_study` (the grid method, refined by Newton's method).
+    :func:`railss.parameter_study` (the grid method, refined by Newton's method);
+    ``nonlinear_above`` [-]: the top of each variant's continuation in a nonlinear study, as a
+    multiple of its linear critical speed (the single call's is 1.2).
 ``study.*``
     The choices of :class:`railss.StabilityStudy` and so of the report: ``v_range`` [m/s] and
     ``n_speeds`` (speed grid), ``gamma_range`` [-] and ``n_conicities`` (conicity grid),
@@ -90,6 +92,9 @@ _DEFAULTS = {
 
     # Parameter studies: the grid of each variant's critical-speed search (grid method).
     "parameter_study.n_grid": 24,
+    # ... and the top of each variant's continuation over its linear critical speed: the
+    # stable cycles climbing past the fold cost most of a continuation and change nothing.
+    "parameter_study.nonlinear_above": 1.05,
 
     "study.v_range": (1.0, 150.0),
     "study.n_speeds": 150,

@@ -2,7 +2,8 @@
 
 A design is a pandas DataFrame with one row per vehicle variant and one column per parameter
 (a numeric key of :data:`railss.vehicle.PARAMETER_GROUPS`, or several joined by ``=`` that take the
-same value, e.g. ``"k_px=k_py"``). :func:`factorial_design` builds the full grid of given
+same value, e.g. ``"k_px=k_py"``; in a nonlinear study also a numeric ``[wheel_rail]`` setting,
+:data:`WHEEL_RAIL_COLUMNS`). :func:`factorial_design` builds the full grid of given
 values; :func:`sample_design` draws quasi-random or random points from per-parameter
 distributions by the inverse transform of points in the unit cube (scipy.stats.qmc for Sobol'
 and Latin hypercube points, SALib for Saltelli's scheme of the Sobol' indices).
@@ -15,10 +16,21 @@ import pandas as pd
 from scipy import stats
 from scipy.stats import qmc
 
-from . import _validate
-from .vehicle import parameter_names
+from types import MappingProxyType
 
-__all__ = ["DISTRIBUTIONS", "METHODS", "factorial_design", "sample_design"]
+from . import _validate
+from .vehicle import PARAMETER_UNITS, WHEEL_RAIL_PARAMETERS, parameter_names
+
+__all__ = ["DISTRIBUTIONS", "METHODS", "WHEEL_RAIL_COLUMNS", "COLUMN_UNITS", "factorial_design",
+           "sample_design"]
+
+#: The numeric ``[wheel_rail]`` settings a nonlinear study's design may vary, each a column of
+#: its own: they change the nonlinear forces only, not the vehicle (nor its linear model).
+WHEEL_RAIL_COLUMNS = tuple(p.name for p in WHEEL_RAIL_PARAMETERS)
+#: The unit of every name a design column may hold: the vehicle's parameters and
+#: :data:`WHEEL_RAIL_COLUMNS`.
+COLUMN_UNITS = MappingProxyType({**PARAMETER_UNITS,
+                                 **{p.name: p.unit for p in WHEEL_RAIL_PARAMETERS}})
 
 #: The distribution kinds and their parameters: ``(kind, a, b[, low, high])``; ``low, high``
 #: truncate the distribution (not for ``uniform``, whose ``a, b`` are its bounds).
@@ -33,17 +45,31 @@ DISTRIBUTIONS = {
 METHODS = ("sobol", "lhs", "random", "saltelli")
 
 
-def parameter_columns(columns):
+def parameter_columns(columns, wheel_rail=False):
     """``{column: (name, ...)}`` for design columns; an unknown name raises with a suggestion.
 
-    A column ``"k_px=k_py"`` sets both parameters to its value.
+    A column ``"k_px=k_py"`` sets both parameters to its value. With ``wheel_rail`` (a
+    nonlinear study) a column may also be one of :data:`WHEEL_RAIL_COLUMNS`, alone; without,
+    such a column is refused saying that it needs a nonlinear study.
     """
     columns = list(columns)
     if not columns:
         raise ValueError("a design needs at least one parameter column")
     if len(set(columns)) != len(columns):
         raise ValueError(f"design columns repeat: {columns}")
-    names = {str(c): parameter_names(tuple(str(c).split("="))) for c in columns}
+    names = {}
+    for column in map(str, columns):
+        parts = tuple(column.split("="))
+        settings = [part for part in parts if part in WHEEL_RAIL_COLUMNS]
+        if settings and not wheel_rail:
+            raise ValueError(f"design column {column!r}: {settings[0]} is a [wheel_rail] "
+                             f"setting of the nonlinear forces, not a vehicle parameter: "
+                             f"vary it in a nonlinear study (nonlinear=True; in a study file "
+                             f"nonlinear = true)")
+        if settings and len(parts) > 1:
+            raise ValueError(f"design column {column!r}: a [wheel_rail] setting is a column of "
+                             f"its own ({settings[0]}), not joined to others by '='")
+        names[column] = parts if settings else parameter_names(parts)
     flat = [n for group in names.values() for n in group]
     twice = sorted({n for n in flat if flat.count(n) > 1})
     if twice:

@@ -1,4 +1,5 @@
-"""Global sensitivity: variance-based (Sobol') indices of the critical speed (docs/study.md).
+"""Global sensitivity: variance-based (Sobol') indices of the critical speed, or of another
+numeric output of a study such as the nonlinear critical speed (docs/study.md).
 
 The first-order index ``S1_i = V(E[Y | X_i]) / V(Y)`` is the share of the variance of the
 output Y that parameter ``X_i`` explains alone, the total index ``ST_i = E[V(Y | X_~i)] / V(Y)``
@@ -20,7 +21,7 @@ from . import _validate
 from ._results import ResultTable
 from .config import defaults
 from .designs import distributions_of, sample_design, unit_problem
-from .variants import RESULT_COLUMNS, ParameterStudy, parameter_study
+from .variants import NONLINEAR_COLUMNS, RESULT_COLUMNS, ParameterStudy, parameter_study
 
 __all__ = ["SobolIndices", "sobol_analysis", "sobol_indices", "MIN_SAMPLES", "WIDE_CONF"]
 
@@ -159,8 +160,10 @@ def sobol_analysis(table, distributions, output="critical_speed", conf_level=Non
     _check_bootstrap(n, num_resamples)
     bad = ~np.isfinite(y)
     if bad.any():
-        statuses = table.loc[bad, "status"].value_counts().to_dict() \
-            if "status" in table.columns else {}
+        # a nonlinear output's own status says why it is missing
+        status = "nonlinear_status" if output in NONLINEAR_COLUMNS else "status"
+        statuses = table.loc[bad, status].value_counts().to_dict() \
+            if status in table.columns else {}
         counted = f" ({', '.join(f'{k}: {v}' for k, v in statuses.items())})" if statuses else ""
         raise ValueError(
             f"{int(bad.sum())} of {len(y)} variants have no finite {output}{counted}: widen "
@@ -263,13 +266,19 @@ def _num_resamples(num_resamples):
                            else num_resamples, "num_resamples", minimum=2)
 
 
-def _numeric_outputs(ride_speeds):
-    """The numeric columns of a :func:`railss.parameter_study` with these ride speeds."""
+#: The numeric columns of a nonlinear study (:data:`railss.variants.NONLINEAR_COLUMNS`).
+_NONLINEAR_NUMBERS = [c for c in NONLINEAR_COLUMNS if c not in ("hopf", "nonlinear_status")]
+
+
+def _numeric_outputs(ride_speeds, nonlinear=False):
+    """The numeric columns of a :func:`railss.parameter_study` with these ride speeds (and the
+    nonlinear ones of a nonlinear study)."""
     numeric = [c for c in RESULT_COLUMNS if c not in ("mode", "status")]
     try:  # the study's own ride_index_<speed> columns; bad speeds are the study's to refuse
-        return numeric + [f"ride_index_{float(v):g}" for v in np.atleast_1d(ride_speeds)]
+        numeric += [f"ride_index_{float(v):g}" for v in np.atleast_1d(ride_speeds)]
     except (TypeError, ValueError):
-        return numeric
+        pass
+    return numeric + (_NONLINEAR_NUMBERS if nonlinear else [])
 
 
 def sobol_indices(vehicle, distributions, n, seed=0, conf_level=None, output="critical_speed",
@@ -298,10 +307,14 @@ def sobol_indices(vehicle, distributions, n, seed=0, conf_level=None, output="cr
         0.95).
     output : str
         The study column analysed (default ``"critical_speed"`` [m/s]; ``"frequency"``,
-        ``"wavelength"`` or a ``"ride_index_<speed>"`` of the ride speeds).
+        ``"wavelength"`` or a ``"ride_index_<speed>"`` of the ride speeds; with
+        ``nonlinear=`` also ``"nonlinear_critical_speed"`` [m/s], ``"nonlinear_gap"`` [m/s],
+        ``"nonlinear_amplitude"`` [m] or ``"nonlinear_frequency"`` [Hz]).
     **kwargs
         Passed to :func:`railss.parameter_study` (``executor``, ``workers``, ``out``,
-        ``resume``, ``progress``, ``v_min``, ``v_max``, ``tol``, ...).
+        ``resume``, ``progress``, ``v_min``, ``v_max``, ``tol``, ``nonlinear``,
+        ``wheel_rail``, ...). The distributions of a nonlinear study may include
+        ``friction``, ``flange_clearance`` and ``flange_stiffness``.
 
     Returns
     -------
@@ -333,7 +346,13 @@ def sobol_indices(vehicle, distributions, n, seed=0, conf_level=None, output="cr
     _check_samples(n, "n")
     seed = _validate.seed(seed)
     conf_level, resamples = _conf_level(conf_level), _num_resamples(None)
-    outputs = _numeric_outputs(kwargs.get("ride_speeds", ()))
+    nonlinear = kwargs.get("nonlinear", False)
+    nonlinear = nonlinear is not None and not (isinstance(nonlinear, (bool, np.bool_))
+                                               and not nonlinear)  # a bad one: the study's
+    outputs = _numeric_outputs(kwargs.get("ride_speeds", ()), nonlinear)
+    if output in _NONLINEAR_NUMBERS and not nonlinear:
+        raise ValueError(f"output {output!r} is a column of a nonlinear study: give "
+                         f"nonlinear=True (and the wheel_rail settings it needs)")
     if output not in outputs:
         raise ValueError(f"output must be a numeric column of the study, one of "
                          f"{', '.join(outputs)}, got {_validate.show(output)}"

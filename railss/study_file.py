@@ -3,7 +3,9 @@
 :func:`load_study_spec` reads and checks the file (the format: docs/study.md, "Study files");
 :func:`study_report` runs the study (:func:`railss.parameter_study`, resumable in its
 directory), and writes the table (CSV and Parquet), the Sobol' indices, the figures and a
-short HTML summary rendered from a jinja2 template (``templates/study.html``).
+short HTML summary rendered from a jinja2 template (``templates/study.html``). A file with
+``nonlinear = true`` (and a ``[wheel_rail]`` table) adds the nonlinear critical speed of every
+variant, its Sobol' indices and its histogram.
 """
 
 import contextlib
@@ -23,14 +25,14 @@ from .designs import (METHODS, check_design_size, design_rows, distributions_of,
 from .sobol import sobol_analysis
 from .stability import critical_speed
 from .track import track_psd
-from .variants import (check_options, check_study_directory, check_study_size,
-                       parameter_study, study_lock)
+from .variants import (check_nonlinear, check_options, check_study_directory,
+                       check_study_size, parameter_study, study_lock)
 from .vehicle_file import load_vehicle
 
 __all__ = ["StudySpec", "load_study_spec", "study_report"]
 
 _TOP = ("vehicle", "design", "samples", "seed", "chunk_size", "distributions", "grid",
-        "critical_speed", "outputs")
+        "critical_speed", "outputs", "nonlinear", "wheel_rail")
 _CRITICAL = ("v_min", "v_max", "tol", "n_grid")
 _OUTPUTS = ("ride_speeds", "track")
 
@@ -65,6 +67,9 @@ class StudySpec:
         Track class of the ride index (default ``railss.defaults["study.track"]``, "fra5").
     source : str
         The file read.
+    nonlinear : dict or None
+        ``{"method": ..., "wheel_rail": {...}}`` of :func:`railss.variants.check_nonlinear`
+        (``nonlinear = true`` or a method, with the ``[wheel_rail]`` table), or None.
     """
 
     vehicle: object
@@ -78,6 +83,7 @@ class StudySpec:
     ride_speeds: tuple
     track: str
     source: str
+    nonlinear: dict | None = None
 
     def design_table(self):
         """The variants: the design's DataFrame, one row per variant."""
@@ -145,7 +151,7 @@ def _load(path, source):
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise ValueError(f"not valid TOML: {error}") from None
     _unknown(data, _TOP, "")
-    for table in ("distributions", "grid", "critical_speed", "outputs"):
+    for table in ("distributions", "grid", "critical_speed", "outputs", "wheel_rail"):
         if not isinstance(data.get(table, {}), dict):
             raise ValueError(f"[{table}] must be a table")
     _unknown(data.get("critical_speed", {}), _CRITICAL, "[critical_speed] ")
@@ -200,7 +206,12 @@ def _load(path, source):
         parameters = list(distributions)
         n_variants = design_rows(design, samples, len(parameters))
         hint = "fewer samples"
-    parameter_columns(parameters)  # an unknown name, with the closest ones
+    nonlinear = data.get("nonlinear", False)
+    if not isinstance(nonlinear, (bool, str)):
+        raise ValueError(f"nonlinear must be true, false or a method ('continuation', "
+                         f"'ramp-down'), got {_validate.show(nonlinear)}")
+    # an unknown name, with the closest ones; a [wheel_rail] setting only in a nonlinear study
+    parameter_columns(parameters, wheel_rail=nonlinear is not False)
     seed = _validate.seed(data.get("seed", 0))
     chunk_size = data.get("chunk_size")
     if chunk_size is not None:
@@ -221,13 +232,17 @@ def _load(path, source):
     name = lambda key: f"[{_table_of(key)}] {key}"  # noqa: E731
     options, ride_speeds, _ = check_options(vehicle, **settings, ride_speeds=ride_speeds,
                                             track=track, name=name)
+    # a geometry table file is relative to the study file, as the vehicle is
+    nonlinear = check_nonlinear(vehicle, nonlinear, data.get("wheel_rail"), parameters,
+                                name=lambda key: "[wheel_rail]" if key == "wheel_rail" else key,
+                                folder=path.parent)
     check_study_size(vehicle, n_variants, len(parameters), options, ride_speeds,
-                     what="the study", hint=hint, name=name)
+                     what="the study", hint=hint, name=name, nonlinear=nonlinear)
     check_design_size(n_variants, len(parameters), hint=hint)
     return StudySpec(vehicle=vehicle, design=design, samples=samples if grid is None else None,
                      seed=seed, distributions=distributions, grid=grid, chunk_size=chunk_size,
                      options={key: options[key] for key in settings}, ride_speeds=ride_speeds,
-                     track=track, source=source)
+                     track=track, source=source, nonlinear=nonlinear)
 
 
 def _influential(table, parameters, indices):
@@ -242,16 +257,35 @@ def _influential(table, parameters, indices):
     return sorted(parameters, key=lambda p: -np.nan_to_num(score[p]))[:2]
 
 
-def _summary_numbers(table):
-    speeds = table["critical_speed"].dropna()
+def _speed_numbers(speeds, what):
+    """The spread of a speed column over the variants: count, quantiles, mean, deviation."""
+    speeds = speeds.dropna()
     if not len(speeds):
         return []
-    rows = [("variants with a critical speed", f"{len(speeds)}")]
+    rows = [(f"variants with a {what}", f"{len(speeds)}")]
     for name, value in (("minimum", speeds.min()), ("5 % quantile", speeds.quantile(0.05)),
                         ("median", speeds.median()), ("95 % quantile", speeds.quantile(0.95)),
                         ("maximum", speeds.max()), ("mean", speeds.mean()),
                         ("standard deviation", speeds.std())):
-        rows.append((f"critical speed, {name}", f"{value:.2f} m/s ({value * 3.6:.1f} km/h)"))
+        if math.isfinite(value):  # the deviation of one variant is NaN: not shown
+            rows.append((f"{what}, {name}", f"{value:.2f} m/s ({value * 3.6:.1f} km/h)"))
+    return rows
+
+
+def _summary_numbers(table):
+    rows = _speed_numbers(table["critical_speed"], "critical speed")
+    if not rows:
+        return []
+    if "nonlinear_status" in table.columns:
+        counts = table["nonlinear_status"].value_counts()
+        rows += [(f"nonlinear critical speed: {status}", f"{count} variants")
+                 for status, count in counts.items()]
+        rows += _speed_numbers(table["nonlinear_critical_speed"], "nonlinear critical speed")
+        gap = table["nonlinear_gap"].dropna()
+        if len(gap):
+            rows.append(("gap (linear less nonlinear critical speed), median (5-95 %)",
+                         f"{gap.median():.2f} m/s ({gap.quantile(0.05):.2f}-"
+                         f"{gap.quantile(0.95):.2f})"))
     for column in table.columns:
         if str(column).startswith("ride_index_"):
             ride = table[column].dropna()
@@ -308,10 +342,12 @@ def _report(spec, out, executor, workers, resume, progress, command, nominal):
                                 sobol_indices_plot)
 
     design = _design(spec)
+    nonlinear = {} if spec.nonlinear is None else dict(
+        nonlinear=spec.nonlinear["method"], wheel_rail=spec.nonlinear["wheel_rail"])
     study = parameter_study(spec.vehicle, design, executor, workers=workers,
                             chunk_size=spec.chunk_size, out=out, resume=resume,
                             ride_speeds=spec.ride_speeds, track=spec.track, progress=progress,
-                            **spec.options)
+                            **spec.options, **nonlinear)
     table = study.to_pandas()
     _files.write_with(out / "study.csv", lambda p: table.to_csv(p, index=False))
     _files.write_with(out / "study.parquet", table.to_parquet)
@@ -325,6 +361,18 @@ def _report(spec, out, executor, workers, resume, progress, command, nominal):
         else:
             _files.write_with(out / "sobol_indices.csv",
                               lambda p: indices.to_pandas().to_csv(p, index=False))
+    nonlinear_indices = None  # of the nonlinear critical speed: a figure and a file
+    if spec.design == "saltelli" and spec.nonlinear is not None:
+        try:
+            nonlinear_indices = sobol_analysis(table, spec.distributions,
+                                               output="nonlinear_critical_speed")
+        except ValueError as error:
+            indices_note = " ".join(filter(None, [
+                indices_note, f"Sobol' indices of the nonlinear critical speed not computed: "
+                              f"{error}"]))
+        else:
+            _files.write_with(out / "sobol_indices_nonlinear.csv",
+                              lambda p: nonlinear_indices.to_pandas().to_csv(p, index=False))
 
     figures_dir = out / "figures"
     figures_dir.mkdir(exist_ok=True)
@@ -334,6 +382,14 @@ def _report(spec, out, executor, workers, resume, progress, command, nominal):
     if indices is not None:
         figures["sobol_indices.png"] = (sobol_indices_plot(indices),
                                         "First and total Sobol' indices of the critical speed")
+    if spec.nonlinear is not None:
+        figures["nonlinear_critical_speed_histogram.png"] = (
+            critical_speed_histogram_plot(table, column="nonlinear_critical_speed"),
+            f"Nonlinear critical speed ({spec.nonlinear['method']}) over the variants")
+    if nonlinear_indices is not None:
+        figures["sobol_indices_nonlinear.png"] = (
+            sobol_indices_plot(nonlinear_indices),
+            "First and total Sobol' indices of the nonlinear critical speed")
     if table["critical_speed"].notna().any():
         top = _influential(table, parameters, indices)
         figures["critical_speed_scatter.png"] = (
@@ -359,8 +415,8 @@ def _report(spec, out, executor, workers, resume, progress, command, nominal):
         indices_note=indices_note, figures=[(f"figures/{n}", c) for n, (_, c) in figures.items()],
         errors=[(str(i), e) for i, e in errors.head(10).items()], n_errors=len(errors),
         computed=study.computed, resumed=study.resumed,
-        files=[f for f in ("study.csv", "study.parquet", "sobol_indices.csv")
-               if (out / f).is_file()])
+        files=[f for f in ("study.csv", "study.parquet", "sobol_indices.csv",
+                           "sobol_indices_nonlinear.csv") if (out / f).is_file()])
     return _files.write_with(out / "summary.html",
                         lambda p: Path(p).write_text(page, encoding="utf-8"))
 

@@ -6,9 +6,12 @@ executor: local processes by default, any ``concurrent.futures.Executor``, or a
 ``dask.distributed.Client``. A variant is evaluated by the same code wherever it runs, with
 one BLAS thread, so the results do not depend on the executor. With a study directory every
 finished chunk is written as it completes, and a study resumes from what is there
-(docs/study.md, "Chunks, executors and resume"). The result is a :class:`ParameterStudy`.
-Its two steps a caller (or a test) may replace: :func:`variant_critical_speed`, the one place
-a study chooses the critical-speed method, and :func:`local_pool`, the local executor.
+(docs/study.md, "Chunks, executors and resume"). With ``nonlinear=`` every variant also gets
+its nonlinear critical speed (:func:`railss.nonlinear_critical_speed`; docs/study.md, "The
+nonlinear critical speed of every variant"). The result is a :class:`ParameterStudy`.
+Its steps a caller (or a test) may replace: :func:`variant_critical_speed` and
+:func:`variant_nonlinear_critical_speed`, the one place each where a study chooses the method,
+and :func:`local_pool`, the local executor.
 """
 
 import concurrent.futures as cf
@@ -35,23 +38,42 @@ from . import _dense, _files, _validate
 from ._progress import progress_bar
 from ._results import ResultTable
 from .config import defaults
-from .designs import factorial_design, parameter_columns
-from .model import linear_model
+from .designs import COLUMN_UNITS, WHEEL_RAIL_COLUMNS, factorial_design, parameter_columns
+from .hunting.critical import METHODS as NONLINEAR_METHODS
+from .hunting.critical import nonlinear_critical_speed
+from .model import linear_model, nonlinear_model
+from .nonlinear_settings import wheel_rail_settings
 from .response import ride_index
 from .stability import critical_speed
 from .track import track_psd
-from .vehicle import PARAMETER_UNITS
+from .vehicle import WHEEL_RAIL_KEYS, wheel_rail_value
 from .vehicle_file import load_vehicle, vehicle_from_dict
 
-__all__ = ["RESULT_COLUMNS", "ParameterStudy", "parameter_study", "variant_critical_speed",
-           "local_pool", "check_options", "check_study_size", "check_study_directory",
-           "study_lock"]
+__all__ = ["RESULT_COLUMNS", "NONLINEAR_COLUMNS", "NONLINEAR_STATUSES", "ParameterStudy",
+           "parameter_study", "variant_critical_speed", "variant_nonlinear_critical_speed",
+           "local_pool", "check_options", "check_nonlinear", "check_study_size",
+           "check_study_directory", "study_lock"]
 
-#: The result columns of every variant; ``ride_index_<speed>`` columns follow, then ``error``.
+#: The result columns of every variant; ``ride_index_<speed>`` columns follow, then those of
+#: :data:`NONLINEAR_COLUMNS` (a nonlinear study), then ``error``.
 RESULT_COLUMNS = ("critical_speed", "frequency", "wavelength", "mode", "status")
+#: The columns a nonlinear study adds: the speed [m/s], amplitude of ``y_w1`` [m] and
+#: frequency [Hz] of the lowest stable cycle, the gap to the linear critical speed [m/s], the
+#: Hopf bifurcation's kind and the status (:data:`NONLINEAR_STATUSES`).
+NONLINEAR_COLUMNS = ("nonlinear_critical_speed", "nonlinear_amplitude", "nonlinear_frequency",
+                     "nonlinear_gap", "hopf", "nonlinear_status")
+#: The values of ``nonlinear_status``: ``critical`` (the speed is known) and the outcomes of
+#: :func:`railss.nonlinear_critical_speed` without one; ``no linear critical speed`` (the
+#: variant's status is not ``critical``: nothing is continued), ``failed`` (the computation
+#: raised: the message is in ``error``) and ``invalid`` (invalid parameters).
+NONLINEAR_STATUSES = ("critical", "no stable cycle", "no branch found", "still hunting",
+                      "no hunting", "no linear critical speed", "failed", "invalid")
 #: Most variants in one task: few enough to lose little when a worker dies, enough that the
 #: task overhead (milliseconds) is small against the chunk (about 2 s at 9 ms a variant).
 CHUNK = 200
+#: Most variants in one task of a nonlinear study: each costs seconds, so a few are already
+#: far above the task overhead, and small tasks keep both workers busy to the end.
+NONLINEAR_CHUNK = 4
 #: Times a chunk is tried, and times the local process pool is rebuilt, before a study stops.
 ATTEMPTS = 3
 #: Format of a study directory: 2 adds the study's identity (``study_id``, a hash of its
@@ -61,7 +83,7 @@ FORMAT = 2
 MANIFEST_KEYS = ("format", "vehicle", "columns", "options", "ride_speeds", "track",
                  "n_variants", "chunk_size", "study_id")
 
-_TEXT = ("mode", "status", "error")
+_TEXT = ("mode", "status", "hopf", "nonlinear_status", "error")
 
 #: The exit code of a spawned worker that found itself re-running the main script's study.
 RERUN_EXIT = 87
@@ -146,25 +168,63 @@ def variant_critical_speed(vehicle, options):
     return critical_speed(vehicle, **{"method": "grid", **options})
 
 
+def variant_nonlinear_critical_speed(vehicle, linear, options, nonlinear, wheel_rail):
+    """The nonlinear critical speed of one variant: the one place a study calls
+    :func:`railss.nonlinear_critical_speed`.
+
+    ``linear`` is the variant's :func:`variant_critical_speed` (status ``"critical"``),
+    ``nonlinear`` the study's checked settings (:func:`check_nonlinear`), ``wheel_rail`` its
+    ``[wheel_rail]`` settings and the variant's own. The continuation runs from the linear
+    critical speed's Hopf crossing over the study's speed range, up to ``nonlinear["above"]``
+    (``railss.defaults["parameter_study.nonlinear_above"]``, 1.05) times the linear critical
+    speed: past the fold its stable cycles climb, at most of the continuation's cost, and a
+    lower stable cycle there would need the branch to turn back (the single call goes on to
+    :data:`railss.hunting.critical.RANGE_ABOVE`, 1.2). The ramp-down keeps its own range.
+    """
+    if nonlinear["method"] == "ramp-down":
+        return nonlinear_critical_speed(vehicle, "ramp-down", **wheel_rail)
+    v_max = min(options["v_max"], nonlinear["above"] * linear.speed)
+    return nonlinear_critical_speed(vehicle, "continuation", v_min=options["v_min"],
+                                    v_max=v_max, branches="critical", **wheel_rail)
+
+
 def _ride_column(speed):
     return f"ride_index_{speed:g}"
 
 
-def _columns(ride_speeds):
-    return [*RESULT_COLUMNS, *map(_ride_column, ride_speeds), "error"]
+def _columns(ride_speeds, nonlinear=None):
+    return [*RESULT_COLUMNS, *map(_ride_column, ride_speeds),
+            *(NONLINEAR_COLUMNS if nonlinear else ()), "error"]
 
 
-def _evaluate(vehicle, changes, options, ride_speeds, track):
-    """The results of one variant as a dict; an error goes into its row, never raised."""
-    row = dict.fromkeys(_columns(ride_speeds), math.nan)
+def _blank(ride_speeds, nonlinear):
+    """The row of a variant before anything is known: NaN numbers, status ``invalid``."""
+    row = dict.fromkeys(_columns(ride_speeds, nonlinear), math.nan)
     row.update(mode=None, status="invalid", error=None)
+    if nonlinear:
+        row.update(hopf=None, nonlinear_status="invalid")
+    return row
+
+
+def _evaluate(vehicle, changes, options, ride_speeds, track, nonlinear=None):
+    """The results of one variant as a dict; an error goes into its row, never raised.
+
+    ``changes`` are the variant's design values, the vehicle's parameters and (a nonlinear
+    study) its own ``[wheel_rail]`` settings; ``nonlinear`` is None or the checked
+    ``{"method": ..., "wheel_rail": {...}}`` of :func:`check_nonlinear`.
+    """
+    row = _blank(ride_speeds, nonlinear)
+    settings = {key: changes.pop(key) for key in WHEEL_RAIL_COLUMNS if key in changes}
     try:
         variant = vehicle.replace(**changes)
+        for key, value in settings.items():  # the file's check: friction in (0, 1], ...
+            settings[key] = wheel_rail_value(key, value)
         result = variant_critical_speed(variant, options)
     except (ValueError, ArithmeticError) as error:  # VehicleError is a ValueError
         row["error"] = str(error)
         return row
     row.update(result.to_row())
+    errors = []
     for speed in ride_speeds:
         # No stationary response where the variant is unstable: NaN, not an error.
         if any(start <= speed <= end for start, end in result.intervals):
@@ -172,22 +232,56 @@ def _evaluate(vehicle, changes, options, ride_speeds, track):
         try:
             row[_ride_column(speed)] = ride_index(variant, speed, track)
         except (ValueError, ArithmeticError) as error:
-            row["error"] = row["error"] or f"ride index at {speed:g} m/s: {error}"
+            errors[:] = errors or [f"ride index at {speed:g} m/s: {error}"]  # the first says it
+    if nonlinear:
+        cells, error = _nonlinear_row(variant, result, options, nonlinear, settings)
+        row.update(cells)
+        errors += [error] if error else []
+    row["error"] = "; ".join(errors) or None
     return row
 
 
-def _run_chunk(vehicle, columns, start, values, options, ride_speeds, track):
+def _nonlinear_row(variant, linear, options, nonlinear, settings):
+    """The nonlinear columns of one variant and the message of a failure (else None)."""
+    empty = dict.fromkeys(NONLINEAR_COLUMNS[:4], math.nan)
+    if linear.status != "critical":  # no Hopf crossing to start from: nothing continued
+        return {**empty, "hopf": None, "nonlinear_status": "no linear critical speed"}, None
+    try:
+        result = variant_nonlinear_critical_speed(variant, linear, options, nonlinear,
+                                                  {**nonlinear["wheel_rail"], **settings})
+        status = result.status
+        if status not in NONLINEAR_STATUSES[:5]:
+            raise ValueError(f"unknown status {status!r}")
+        speed = math.nan if result.speed is None else float(result.speed)
+        if (status == "critical") != (math.isfinite(speed) and speed > 0):
+            raise ValueError(f"status {status!r} with speed {result.speed!r}")
+    # Anything the continuation or the ramp raises is this variant's failure, not the
+    # study's: said in its row, its speed NaN (KeyboardInterrupt and MemoryError stop it).
+    except (ValueError, ArithmeticError, RuntimeError, LookupError, TypeError) as error:
+        kind = "" if isinstance(error, ValueError) else f"{type(error).__name__}: "
+        return ({**empty, "hopf": None, "nonlinear_status": "failed"},
+                f"nonlinear critical speed: {kind}{error}")
+
+    def number(value):
+        return math.nan if value is None or status != "critical" else float(value)
+
+    return {"nonlinear_critical_speed": speed, "nonlinear_amplitude": number(result.amplitude),
+            "nonlinear_frequency": number(result.frequency), "nonlinear_gap": number(result.gap),
+            "hopf": result.hopf, "nonlinear_status": status}, None
+
+
+def _run_chunk(vehicle, columns, start, values, options, ride_speeds, track, nonlinear=None):
     """Evaluate rows ``start, start + 1, ...`` of a design: one task (runs in a worker).
 
     ``vehicle`` is the dict of :meth:`Vehicle.to_dict` (a Vehicle's notes do not pickle).
     One BLAS thread, wherever this runs: the same arithmetic on every executor.
     """
     vehicle = vehicle_from_dict(vehicle)
-    names = parameter_columns(columns)
+    names = parameter_columns(columns, wheel_rail=bool(nonlinear))
     with _dense.single_threaded_blas():
         rows = [_evaluate(vehicle, {n: float(x) for c, x in zip(columns, row) for n in names[c]},
-                          options, ride_speeds, track) for row in values]
-    frame = pd.DataFrame(rows, columns=_columns(ride_speeds),
+                          options, ride_speeds, track, nonlinear) for row in values]
+    frame = pd.DataFrame(rows, columns=_columns(ride_speeds, nonlinear),
                          index=pd.RangeIndex(start, start + len(rows)))
     return _typed(frame)
 
@@ -487,8 +581,9 @@ class _Store:
 
     def _check(self, stored, manifest, samples):
         fresh = json.loads(json.dumps(manifest))
-        changed = [k for k in fresh if k not in ("chunk_size", "study_id")
-                   and stored.get(k) != fresh[k]]
+        # both ways: "nonlinear" is only in the manifest of a nonlinear study
+        changed = [k for k in {**stored, **fresh} if k not in ("chunk_size", "study_id")
+                   and stored.get(k) != fresh.get(k)]
         if changed:
             raise ValueError(f"{self.path} holds a different study (its {', '.join(changed)} "
                              f"differ): resume it with the same vehicle, design and options, "
@@ -659,7 +754,7 @@ def _stop(pool):
             thread.join(0.05)
 
 
-def _check_samples(samples):
+def _check_samples(samples, wheel_rail=False):
     if isinstance(samples, pd.DataFrame):
         frame = samples.copy()
     elif isinstance(samples, Mapping):
@@ -668,11 +763,11 @@ def _check_samples(samples):
         raise TypeError(f"samples must be a DataFrame (one row per variant) or a mapping of "
                         f"values (a full-factorial grid), got {type(samples).__name__}")
     frame.columns = [str(c) for c in frame.columns]
-    names = parameter_columns(frame.columns)
+    names = parameter_columns(frame.columns, wheel_rail=wheel_rail)
     if not len(frame):
         raise ValueError("samples has no rows: nothing to study")
     for column in frame.columns:
-        frame[column] = _column(frame[column], column, PARAMETER_UNITS[names[column][0]])
+        frame[column] = _column(frame[column], column, COLUMN_UNITS[names[column][0]])
     return frame
 
 
@@ -745,8 +840,104 @@ def check_options(vehicle, *, v_min=None, v_max=None, tol=None, n_grid=None, rid
     return options, speeds, track
 
 
+def _nonlinear_method(nonlinear, name):
+    """``nonlinear=`` as a method name, or None (no nonlinear critical speed)."""
+    if nonlinear is None or (isinstance(nonlinear, (bool, np.bool_)) and not nonlinear):
+        return None
+    if isinstance(nonlinear, (bool, np.bool_)):
+        return NONLINEAR_METHODS[0]  # True: the continuation, the one that finds the fold
+    if isinstance(nonlinear, str) and nonlinear in NONLINEAR_METHODS:
+        return nonlinear
+    raise ValueError(f"{name('nonlinear')} must be True, False or a method "
+                     f"({', '.join(map(repr, NONLINEAR_METHODS))}), got "
+                     f"{_validate.show(nonlinear)}"
+                     + (_validate.suggest(nonlinear, NONLINEAR_METHODS)
+                        if isinstance(nonlinear, str) else ""))
+
+
+def check_nonlinear(vehicle, nonlinear=False, wheel_rail=None, columns=(), name=str,
+                    folder=None):
+    """The checked nonlinear settings of a study: None (none asked for) or
+    ``{"method": ..., "wheel_rail": {...}}``, JSON-ready.
+
+    ``nonlinear`` is False (or None), True (``"continuation"``) or a method of
+    :func:`railss.nonlinear_critical_speed`; ``wheel_rail`` a mapping of
+    :data:`railss.vehicle.WHEEL_RAIL_KEYS` over the vehicle's ``[wheel_rail]`` table, each
+    value checked as the file's (:func:`railss.vehicle.wheel_rail_value`), a geometry file
+    made absolute (relative to ``folder``, default the working directory) and read.
+    ``columns`` are the design's: a ``[wheel_rail]`` setting there is each variant's own, and
+    none may be given twice. The settings the nonlinear forces need (friction unless the
+    creep law is linear, the flange's clearance and stiffness) must come from one of the three.
+    ``name(key)`` names a setting in a message. The continuation's ``"above"`` is
+    ``railss.defaults["parameter_study.nonlinear_above"]``, read here (the workers may be other
+    processes). Nothing is computed.
+    """
+    method = _nonlinear_method(nonlinear, name)
+    if wheel_rail is None:
+        wheel_rail = {}
+    if not isinstance(wheel_rail, Mapping):
+        raise ValueError(f"{name('wheel_rail')} must be a mapping of [wheel_rail] settings "
+                         f"({', '.join(WHEEL_RAIL_KEYS)}), got {_validate.show(wheel_rail)}")
+    if method is None:
+        if wheel_rail:
+            raise ValueError(f"{name('wheel_rail')} is for the nonlinear critical speed: give "
+                             f"{name('nonlinear')} too (True or a method), or no "
+                             f"{name('wheel_rail')}")
+        return None
+    checked = {}
+    for key, value in wheel_rail.items():
+        if key not in WHEEL_RAIL_KEYS:
+            raise ValueError(f"{name('wheel_rail')}: unknown setting {_validate.show(key)}"
+                             + _validate.suggest(str(key), WHEEL_RAIL_KEYS)
+                             + f" (settings: {', '.join(WHEEL_RAIL_KEYS)})")
+        if key in columns:
+            raise ValueError(f"{name('wheel_rail')}: {key} is a design column too: give it "
+                             f"once (the column varies it, {name('wheel_rail')} fixes it)")
+        if key == "geometry" and isinstance(value, os.PathLike):
+            value = os.fspath(value)
+        try:
+            value = wheel_rail_value(key, value)
+        except ValueError as error:
+            raise ValueError(f"{name('wheel_rail')} {key}: {error}") from None
+        if key == "geometry" and value not in ("uniform", "pair"):
+            # a table file: found from any working directory, the workers' too
+            value = os.path.abspath(os.path.join(folder or os.curdir,
+                                                 os.path.expanduser(value)))
+        checked[key] = value
+    try:
+        settings = wheel_rail_settings(vehicle, **checked)
+    except ValueError as error:
+        raise ValueError(f"{name('wheel_rail')}: {error}") from None
+    varied = [column for column in columns if column in WHEEL_RAIL_COLUMNS]
+    needed = ["flange_clearance", "flange_stiffness"]
+    needed += [] if settings.creep_law == "linear" else ["friction"]
+    missing = [key for key in needed if getattr(settings, key) is None and key not in varied]
+    if missing:
+        raise ValueError(f"the nonlinear critical speed needs {', '.join(missing)}: give "
+                         f"{name('wheel_rail')} {missing[0]}, a design column {missing[0]}, "
+                         f"or {missing[0]} in the vehicle file's [wheel_rail] table")
+    if all(getattr(settings, key) is not None for key in needed):
+        # what no check foresaw (a table that does not fit) fails here, not in every variant
+        table = None if isinstance(settings.geometry, str) else settings.geometry
+        try:
+            nonlinear_model(vehicle, creep_law=settings.creep_law, friction=settings.friction,
+                            flange_clearance=settings.flange_clearance,
+                            flange_stiffness=settings.flange_stiffness, table=table)
+        except ValueError as error:
+            raise ValueError(f"{name('wheel_rail')}: {error}") from None
+    if method == "ramp-down":  # the ramp keeps its own range
+        return {"method": method, "wheel_rail": checked}
+    key = "parameter_study.nonlinear_above"
+    above = _validate.number(defaults[key], f'defaults["{key}"]', "-", positive=True)
+    if not above > 1:
+        raise ValueError(f'defaults["{key}"] must be above 1 (the continuation starts at the '
+                         f'linear critical speed), got {_validate.show(above)}')
+    return {"method": method, "wheel_rail": checked, "above": above}
+
+
 def check_study_size(vehicle, n_variants, n_parameters, options, ride_speeds,
-                     what="the study", hint="fewer variants (or the study in parts)", name=str):
+                     what="the study", hint="fewer variants (or the study in parts)", name=str,
+                     nonlinear=None):
     """Refuse, before anything is computed, a study whose table or whose critical-speed grid
     of one variant would pass the memory limit (:func:`railss._validate.check_size`).
 
@@ -760,7 +951,9 @@ def check_study_size(vehicle, n_variants, n_parameters, options, ride_speeds,
     _validate.check_size(f"the critical-speed grid of each variant of {what}",
                          options["n_grid"], 3 * a0.nbytes + 8, hint=f"a smaller {name('n_grid')}",
                          items="grid speeds")
-    per_variant = 2 * 8 * (n_parameters + len(RESULT_COLUMNS) + len(ride_speeds)) + 3 * 64
+    extra = (len(NONLINEAR_COLUMNS), 2) if nonlinear else (0, 0)  # numbers, text columns
+    per_variant = (2 * 8 * (n_parameters + len(RESULT_COLUMNS) + len(ride_speeds) + extra[0])
+                   + (3 + extra[1]) * 64)
     _validate.check_size(f"the table of {what}", n_variants, per_variant, hint=hint,
                          items="variants")
 
@@ -781,13 +974,17 @@ def _check_executor(executor):
 
 def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size=None,
                     out=None, resume=False, ride_speeds=(), track=None, v_min=None,
-                    v_max=None, tol=None, n_grid=None, progress=False):
-    """The critical speed (and ride index) of every vehicle variant of a design.
+                    v_max=None, tol=None, n_grid=None, nonlinear=False, wheel_rail=None,
+                    progress=False):
+    """The critical speed (and ride index, and nonlinear critical speed) of every vehicle
+    variant of a design.
 
     Each row of ``samples`` is a variant: the vehicle with that row's parameter values. Its
-    critical speed is :func:`railss.critical_speed`'s and its ride index
-    :func:`railss.ride_index`'s, evaluated in chunks of variants on ``executor``
-    (docs/study.md; docs/stability.md, "Critical speed", for the critical speed).
+    critical speed is :func:`railss.critical_speed`'s, its ride index
+    :func:`railss.ride_index`'s and its nonlinear critical speed
+    :func:`railss.nonlinear_critical_speed`'s, evaluated in chunks of variants on ``executor``
+    (docs/study.md; docs/stability.md, "Critical speed", for the critical speed;
+    docs/limit_cycles.md for the nonlinear one).
 
     Parameters
     ----------
@@ -797,7 +994,9 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         One row per variant, one column per numeric parameter in its unit
         (:data:`railss.vehicle.PARAMETER_UNITS`; ``"k_px=k_py"`` sets both), e.g. from
         :func:`railss.sample_design`; a mapping ``{parameter: values}`` is the full-factorial
-        grid of :func:`railss.factorial_design`.
+        grid of :func:`railss.factorial_design`. A nonlinear study may also vary
+        ``friction`` [-], ``flange_clearance`` [m] and ``flange_stiffness`` [N/m]
+        (:data:`railss.designs.WHEEL_RAIL_COLUMNS`), each a column of its own.
     executor : concurrent.futures.Executor or dask.distributed.Client, optional
         Where the chunks run. Default: ``workers`` local processes (spawned, one BLAS thread
         each; a script keeps its code under ``if __name__ == "__main__":``). A dask Client
@@ -806,8 +1005,9 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     workers : int, optional
         Number of local processes when ``executor`` is None (default: the usable cores).
     chunk_size : int, optional
-        Variants per task (default: :data:`CHUNK`, fewer for small studies so that every
-        worker has chunks). A resumed study keeps the chunk size it was started with.
+        Variants per task (default: :data:`CHUNK`, :data:`NONLINEAR_CHUNK` in a nonlinear
+        study, fewer for small studies so that every worker has chunks). A resumed study
+        keeps the chunk size it was started with.
     out : path-like, optional
         Study directory: every finished chunk is written there as it completes, stamped with
         the study's identity (a hash of its samples and settings, also in ``study.json``).
@@ -826,8 +1026,19 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         Of :func:`railss.critical_speed`'s grid method: speed range [m/s], tolerance [m/s],
         grid size (defaults ``railss.defaults["critical_speed.v_min"]``, ``[".v_max"]``,
         ``[".tol"]`` and ``["parameter_study.n_grid"]``, 24 speeds: a step of 6.5 m/s over
-        1-150 m/s, finer than the single call's, since no one looks at each variant).
-    progress : bool or None
+        1-150 m/s, finer than the single call's, since no one looks at each variant). The
+        continuation of a nonlinear study runs over ``v_min`` to the lower of ``v_max`` and
+        1.2 times the variant's linear critical speed.
+    nonlinear : bool or str
+        Also the nonlinear critical speed of every variant (seconds each, where the linear
+        one takes milliseconds): False (default), True or ``"continuation"`` (the fold of the
+        branch of limit cycles), or ``"ramp-down"`` (:func:`railss.nonlinear_critical_speed`).
+        Only variants with a linear critical speed are continued.
+    wheel_rail : mapping, optional
+        The nonlinear forces' settings over the vehicle file's ``[wheel_rail]`` table:
+        ``friction``, ``creep_law``, ``geometry`` (a table file: read by the workers, so a
+        cluster's workers need the same path), ``flange_clearance`` [m],
+        ``flange_stiffness`` [N/m]; a design column of the same name varies it per variant.    progress : bool or None
         A progress bar on stderr (variants done, rate, time left): True always, False
         (default) never, None only when stderr is a terminal.
 
@@ -840,8 +1051,14 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         ``wavelength`` [m] of the crossing (NaN unless ``status`` is ``"critical"``),
         ``mode``, ``status`` (``"critical"``, ``"stable"``, ``"unstable"``, or ``"invalid"``
         for a variant whose parameters are invalid), ``ride_index_<speed>`` [-] (NaN where the
-        variant is unstable at that speed), and ``error`` (the message of a failure, else
-        missing). The index is that of ``samples``.
+        variant is unstable at that speed), with ``nonlinear`` the :data:`NONLINEAR_COLUMNS`:
+        ``nonlinear_critical_speed`` [m/s], ``nonlinear_amplitude`` [m] (of ``y_w1``) and
+        ``nonlinear_frequency`` [Hz] of the lowest stable cycle (continuation; NaN by ramp-down),
+        ``nonlinear_gap`` [m/s] (the linear critical speed less the nonlinear one, each NaN
+        unless ``nonlinear_status`` is ``"critical"``), ``hopf`` (``"subcritical"``,
+        ``"supercritical"`` or missing) and ``nonlinear_status`` (:data:`NONLINEAR_STATUSES`),
+        and ``error`` (the message of a failure, else missing). The index is that of
+        ``samples``.
 
     Raises
     ------
@@ -852,7 +1069,8 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     BlockingIOError
         Another study is writing ``out`` now (the message names its process).
     ValueError
-        Bad options, a bool or a string in ``samples``, a study too large for the memory
+        Bad options (``nonlinear``, ``wheel_rail`` and the settings the nonlinear forces need
+        too), a bool or a string in ``samples``, a study too large for the memory
         limit, a closed executor (all before anything is computed); ``resume`` on a
         directory of a different study, or one whose ``study.json``, ``samples.parquet`` or
         chunks are not this study's (the message names the file).
@@ -877,16 +1095,20 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     if out is not None and not os.fspath(out):
         raise ValueError("out: '' names no study directory; give a directory name")
     vehicle = load_vehicle(vehicle)
-    samples = _check_samples(samples)
+    method = _nonlinear_method(nonlinear, str)  # which columns a design may have
+    samples = _check_samples(samples, wheel_rail=method is not None)
     options, ride_speeds, track = check_options(vehicle, v_min=v_min, v_max=v_max, tol=tol,
                                                 n_grid=n_grid, ride_speeds=ride_speeds,
                                                 track=track)
-    check_study_size(vehicle, len(samples), samples.shape[1], options, ride_speeds)
+    nonlinear = check_nonlinear(vehicle, nonlinear, wheel_rail, list(samples.columns))
+    check_study_size(vehicle, len(samples), samples.shape[1], options, ride_speeds,
+                     nonlinear=nonlinear)
     _check_executor(executor)
     workers = _dense.cores() if workers is None else _validate.count(workers, "workers")
     n = len(samples)
     if chunk_size is None:
-        chunk_size = min(CHUNK, max(1, -(-n // (4 * _workers_of(executor, workers)))))
+        most = NONLINEAR_CHUNK if nonlinear else CHUNK
+        chunk_size = min(most, max(1, -(-n // (4 * _workers_of(executor, workers)))))
     chunk_size = _validate.count(chunk_size, "chunk_size")
     if out is not None:
         check_study_directory(out, resume)  # before the lock: a user's folder stays untouched
@@ -895,6 +1117,8 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
     manifest = dict(format=FORMAT, vehicle=data, columns=columns, options=options,
                     ride_speeds=list(ride_speeds), track=None if track is None else str(track),
                     n_variants=n, chunk_size=int(chunk_size))
+    if nonlinear:  # only then: the identity of a linear study is what it was
+        manifest["nonlinear"] = nonlinear
     manifest["study_id"] = _study_id(manifest, samples)
     with contextlib.nullcontext() if out is None else study_lock(out):
         # one writer at a time: two would mix their chunks (issue 17 item 2)
@@ -902,7 +1126,7 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
         try:
             return _run(vehicle, samples, executor, workers, progress, store, options,
                         ride_speeds, track, int(chunk_size) if store is None else
-                        store.chunk_size)
+                        store.chunk_size, nonlinear)
         except Exception:
             if store is not None and not store.saved:
                 store.discard()  # nothing was computed: nothing is left behind
@@ -910,7 +1134,7 @@ def parameter_study(vehicle, samples, executor=None, *, workers=None, chunk_size
 
 
 def _run(vehicle, samples, executor, workers, progress, store, options, ride_speeds, track,
-         size):
+         size, nonlinear=None):
     """The study of ``samples`` in chunks of ``size``: stored chunks read, the rest run."""
     data, columns = vehicle.to_dict(), list(samples.columns)
     values, n = samples.to_numpy(), len(samples)
@@ -922,7 +1146,7 @@ def _run(vehicle, samples, executor, workers, progress, store, options, ride_spe
             results[index] = stored
         else:
             tasks[index] = (_run_chunk, (data, columns, start, block, options, ride_speeds,
-                                         track), len(block))
+                                         track, nonlinear), len(block))
     resumed = sum(len(r) for r in results.values())
 
     def done(index, frame):

@@ -11,7 +11,7 @@ from matplotlib import ticker
 import numpy as np
 import pandas as pd
 
-from .vehicle import PARAMETER_UNITS
+from .designs import COLUMN_UNITS
 
 __all__ = ["critical_speed_histogram_plot", "critical_speed_scatter_plot",
            "sobol_indices_plot"]
@@ -32,50 +32,62 @@ def _table(result):
 
 def _label(column):
     """``k_px=k_py [N/m]``: a design column and its unit."""
-    unit = PARAMETER_UNITS.get(str(column).split("=")[0])
+    unit = COLUMN_UNITS.get(str(column).split("=")[0])
     return f"{column} [{unit}]" if unit else str(column)
 
 
-def _not_critical(table):
+def _not_critical(table, status="status"):
     """``3 stable, 1 invalid``: the variants without a critical speed, by status."""
-    counts = table.loc[table["status"] != "critical", "status"].value_counts()
+    counts = table.loc[table[status] != "critical", status].value_counts()
     return ", ".join(f"{count} {status}" for status, count in counts.items())
 
 
-def critical_speed_histogram_plot(table, ax=None, bins="auto"):
-    """Histogram of the critical speed over the variants of a study.
+#: The speeds a histogram draws: ``{column: (its status column, its name)}``.
+_SPEEDS = {"critical_speed": ("status", "critical speed"),
+           "nonlinear_critical_speed": ("nonlinear_status", "nonlinear critical speed")}
+
+
+def critical_speed_histogram_plot(table, ax=None, bins="auto", column="critical_speed"):
+    """Histogram of the critical speed (or the nonlinear one) over the variants of a study.
 
     Parameters
     ----------
     table : ParameterStudy or pandas.DataFrame
         From :func:`railss.parameter_study`, or its table (columns ``critical_speed`` [m/s],
-        ``status``).
+        ``status``; or those of ``column``).
     ax : matplotlib.axes.Axes, optional
         Axes to draw on.
     bins : int or str
         Passed to ``numpy.histogram_bin_edges``.
+    column : {"critical_speed", "nonlinear_critical_speed"}
+        The speed drawn: the linear one, or a nonlinear study's (its status column
+        ``nonlinear_status``).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    if column not in _SPEEDS:
+        raise ValueError(f"column must be one of {', '.join(map(repr, _SPEEDS))}, got "
+                         f"{column!r}")
+    status, what = _SPEEDS[column]
     table = _table(table)
     fig, ax = _axes(ax, (8.0, 4.5))
-    speeds = table["critical_speed"].dropna().to_numpy(dtype=float)
+    speeds = table[column].dropna().to_numpy(dtype=float)
     if speeds.size:
         ax.hist(speeds, bins=np.histogram_bin_edges(speeds, bins), color="C0",
-                edgecolor="white", label=f"{speeds.size} variants with a critical speed")
+                edgecolor="white", label=f"{speeds.size} variants with a {what}")
         for q, style in ((0.05, ":"), (0.5, "--"), (0.95, ":")):
             value = float(np.quantile(speeds, q))
             ax.axvline(value, color="k", linestyle=style, linewidth=1.0,
                        label=f"{q * 100:g} % quantile: {value:.1f} m/s ({value * KMH:.0f} km/h)")
-    rest = _not_critical(table)
-    ax.set_title("Critical speed over the variants" + (f"\nwithout one: {rest}" if rest else ""),
-                 fontsize=10)
-    ax.set_xlabel("critical speed [m/s]")
+    rest = _not_critical(table, status)
+    ax.set_title(f"{what.capitalize()} over the variants"
+                 + (f"\nwithout one: {rest}" if rest else ""), fontsize=10)
+    ax.set_xlabel(f"{what} [m/s]")
     ax.set_ylabel("variants")
     extra = ax.secondary_xaxis("top", functions=(lambda v: v * KMH, lambda k: k / KMH))
-    extra.set_xlabel("critical speed [km/h]")
+    extra.set_xlabel(f"{what} [km/h]")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     return fig

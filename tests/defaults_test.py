@@ -60,6 +60,24 @@ def _parameter_study_n_grid(monkeypatch):
     return seen[-1]
 
 
+def _parameter_study_nonlinear_above(monkeypatch):
+    from concurrent.futures import ThreadPoolExecutor
+
+    seen = []
+
+    def spy(vehicle, linear, options, nonlinear, wheel_rail):
+        seen.append(nonlinear["above"])
+        raise ValueError("observed")  # the variant's failure, said in its row
+
+    monkeypatch.setattr(variants, "variant_nonlinear_critical_speed", spy)
+    with ThreadPoolExecutor(1) as pool:  # in this process: the spy is what the chunk calls
+        study = railss.parameter_study(
+            "seed", pd.DataFrame({"gamma": [0.1]}), pool, nonlinear=True,
+            wheel_rail=dict(friction=0.3, flange_clearance=0.0091, flange_stiffness=1.46e7))
+    assert study["nonlinear_status"].tolist() == ["failed"]
+    return seen[-1]
+
+
 def _study(attribute):
     def observe(monkeypatch):
         value = getattr(railss.StabilityStudy("seed"), attribute)
@@ -203,6 +221,7 @@ KEY_CHECKS = {
         lambda mp: railss.sensitivity("seed", ["gamma"], v_max=80.0).rel_step, 0.05),
     "sensitivity.tol": (_sensitivity_tol, 1e-4),
     "parameter_study.n_grid": (_parameter_study_n_grid, 5),
+    "parameter_study.nonlinear_above": (_parameter_study_nonlinear_above, 1.1),
     "study.v_range": (_study("speeds"), (10.0, 100.0)),
     "study.n_speeds": (_study("speeds"), 20),
     "study.gamma_range": (_study("conicities"), (0.05, 0.3)),
