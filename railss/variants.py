@@ -253,7 +253,9 @@ def _nonlinear_row(variant, linear, options, nonlinear, settings):
         if status not in NONLINEAR_STATUSES[:5]:
             raise ValueError(f"unknown status {status!r}")
         speed = math.nan if result.speed is None else float(result.speed)
-        if (status == "critical") != (math.isfinite(speed) and speed > 0):
+        # a speed is there with status "critical" only, and then a finite positive one
+        if not (math.isfinite(speed) and speed > 0 if status == "critical"
+                else math.isnan(speed)):
             raise ValueError(f"status {status!r} with speed {result.speed!r}")
     # Anything the continuation or the ramp raises is this variant's failure, not the
     # study's: said in its row, its speed NaN (KeyboardInterrupt and MemoryError stop it).
@@ -914,8 +916,8 @@ def check_nonlinear(vehicle, nonlinear=False, wheel_rail=None, columns=(), name=
     missing = [key for key in needed if getattr(settings, key) is None and key not in varied]
     if missing:
         raise ValueError(f"the nonlinear critical speed needs {', '.join(missing)}: give "
-                         f"{name('wheel_rail')} {missing[0]}, a design column {missing[0]}, "
-                         f"or {missing[0]} in the vehicle file's [wheel_rail] table")
+                         f"{'it' if len(missing) == 1 else 'each'} in {name('wheel_rail')}, as "
+                         f"a design column, or in the vehicle file's [wheel_rail] table")
     if all(getattr(settings, key) is not None for key in needed):
         # what no check foresaw (a table that does not fit) fails here, not in every variant
         table = None if isinstance(settings.geometry, str) else settings.geometry

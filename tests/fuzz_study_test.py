@@ -14,6 +14,7 @@ compute are tiny (at most 4 variants, a grid of at most 6 speeds) on one in-proc
 import contextlib
 import fcntl
 import hashlib
+import json
 import math
 import os
 import shutil
@@ -32,7 +33,10 @@ from study_helpers import Counting
 from railss import _files
 from railss.cli import main
 from railss.designs import METHODS
+from railss.hunting.critical import NonlinearCriticalSpeed
 from railss.study_file import StudySpec, load_study_spec
+from railss.variants import NONLINEAR_STATUSES
+from railss.vehicle import wheel_rail_value
 
 #: Exceptions a refusal may raise: ValueError (VehicleError, OutputError), TypeError for a
 #: samples argument of the wrong kind, OSError subclasses for the directory.
@@ -103,6 +107,18 @@ critical_values = {
     "n_grid": st.sampled_from(["4", "8", "1", "2.5", "10000000000", "1000000000000", "true"]),
     "vmax": st.just("150.0"),
 }
+nonlinear_values = {
+    "nonlinear": st.sampled_from(["true", "false", '"continuation"', '"ramp-down"', '"ramp"',
+                                  "1", '"true"', "[]"]),
+    "friction": st.sampled_from(["0.3", "1.5", "0", "-0.1", "true", '"0.3"', "nan", "inf",
+                                 '["uniform", 0.2, 0.4]', '["uniform", 0.2, 1.5]']),
+    "flange_clearance": st.sampled_from(["0.0091", "9.1", "inf", "0", "-1.0", '"9 mm"',
+                                         '["uniform", 0.008, 0.01]']),
+    "flange_stiffness": st.sampled_from(["1.46e7", "10.0", "0", "-1e7", "true"]),
+    "creep_law": st.sampled_from(['"linear"', '"polach"', '"Johnson Vermeulen"', '"jv"', "3"]),
+    "geometry": st.sampled_from(['"uniform"', '"pair"', '"unifrom"', '"table.csv"', "1", '""']),
+    "frictoin": st.just("0.3"),
+}
 output_values = {
     "ride_speeds": st.sampled_from(["[]", "[30.0]", "[5000.0]", '["fast"]', "[true]", "30.0",
                                     "[30.0, 30.0]", "[-1.0]", "[nan]"]),
@@ -121,9 +137,14 @@ VALID = {
                                         "c_sy": '["lognormal", 2.5e4, 0.2]'},
                       "critical_speed": {"tol": "0.01"},
                       "outputs": {"ride_speeds": "[30.0]", "track": '"fra5"'}},
+    "nonlinear": {"": {"design": '"lhs"', "samples": "2", "nonlinear": "true"},
+                  "distributions": {"gamma": '["uniform", 0.1, 0.3]',
+                                    "friction": '["uniform", 0.2, 0.4]'},
+                  "wheel_rail": {"flange_clearance": "0.0091", "flange_stiffness": "1.46e7"}},
 }
 #: What a value of each key may become instead.
-MUTATIONS = {**top_values, **critical_values, **output_values, "gamma": grid_values,
+MUTATIONS = {**top_values, **critical_values, **output_values, **nonlinear_values,
+             "gamma": grid_values,
              '"k_px=k_py"': grid_values, "c_sy": distribution_values}
 
 
@@ -148,7 +169,7 @@ def study_files(draw):
         elif action == "drop" and keys:
             del tables[table][draw(st.sampled_from(keys))]
         elif action == "swap":  # the other kind's design table beside or instead of this one
-            other = "grid" if kind == "distributions" else "distributions"
+            other = "grid" if kind != "grid" else "distributions"
             tables[other] = dict(VALID[other][other])
             if draw(st.booleans()):
                 tables.pop(kind, None)
@@ -196,6 +217,18 @@ def test_any_study_file_loads_or_is_refused_naming_itself(data):
         if spec.grid is not None:
             assert all(isinstance(v, float) and math.isfinite(v)
                        for values in spec.grid.values() for v in values)
+        if spec.nonlinear is not None:
+            _check_nonlinear(spec.nonlinear)
+
+
+def _check_nonlinear(nonlinear):
+    """What a checked study's nonlinear settings may hold: a method, and settings as a vehicle
+    file's [wheel_rail] takes them (the continuation's top above 1)."""
+    assert nonlinear["method"] in ("continuation", "ramp-down")
+    assert nonlinear.get("above", 1.05) > 1
+    for key, value in nonlinear["wheel_rail"].items():
+        assert wheel_rail_value(key, value) == value
+    json.dumps(nonlinear)  # into study.json as it is
 
 
 class _Buffer:
@@ -305,6 +338,151 @@ def test_any_design_is_a_table_or_a_refusal_before_computing(case):
                                               if k != "resume"})
         assert counting.variants == 0
         pd.testing.assert_frame_equal(again.table, table.table, check_exact=True)
+
+
+# -- nonlinear studies: settings, and what a study makes of any outcome ---------------------
+
+class _Accepted(Exception):
+    """Raised by the executor below: the study's settings passed every check."""
+
+
+class Accepting(ThreadPoolExecutor):
+    """An executor that takes no task: the first submit says the checks passed, with the
+    chunk's nonlinear settings, so that no variant is computed."""
+
+    def __init__(self):
+        super().__init__(1)
+        self.nonlinear = "not reached"
+
+    def submit(self, function, *args, **kwargs):
+        self.nonlinear = args[-1]  # _run_chunk(vehicle, columns, ..., track, nonlinear)
+        raise _Accepted
+
+
+wheel_rail_junk = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
+                            st.sampled_from(["0.3", "linear", "pair", "uniform", "table.csv",
+                                             "", None, 1j, -1, 0]))
+wheel_rail_good = {"friction": st.sampled_from([0.2, 0.3, 1.0]),
+                   "flange_clearance": st.sampled_from([0.0091, 0.005, math.inf]),
+                   "flange_stiffness": st.sampled_from([1.46e7, 0.0, 2e7]),
+                   "creep_law": st.sampled_from(["linear", "polach", "Johnson Vermeulen"]),
+                   "geometry": st.sampled_from(["uniform", "UNIFORM"])}
+
+
+@st.composite
+def nonlinear_settings(draw):
+    """``(samples, keywords)``: nonlinear and wheel_rail good, misspelt, mistyped or missing;
+    a design column or two that is a [wheel_rail] setting."""
+    good = st.sampled_from([True, "continuation", "ramp-down", np.bool_(True)])
+    bad = st.sampled_from([False, None, "ramp", 1, 0, "true", [True]])
+    nonlinear = draw(bad if draw(st.integers(0, 3)) == 3 else good)  # 0 is hypothesis's favourite
+    # the settings the forces need, then a few changed to other good values, junk or none
+    wheel_rail = dict(friction=0.3, flange_clearance=0.0091, flange_stiffness=1.46e7)
+    for key in draw(st.lists(st.sampled_from(sorted(wheel_rail_good) + ["frction", "mu"]),
+                             max_size=3, unique=True)):
+        action = draw(st.sampled_from(["good", "junk", "good", "drop"]))
+        if action == "drop":
+            wheel_rail.pop(key, None)
+        else:
+            wheel_rail[key] = draw(wheel_rail_good.get(key, st.just(0.3)) if action == "good"
+                                   else wheel_rail_junk)
+    if draw(st.integers(0, 9)) == 9:
+        wheel_rail = draw(st.sampled_from([[0.3], "friction=0.3", 0.3, {}]))
+    columns = draw(st.lists(st.sampled_from(["gamma", "gamma", "gamma", "friction",
+                                             "flange_clearance", "gamma=friction", "c_sy"]),
+                            min_size=1, max_size=2, unique=True))
+    if isinstance(wheel_rail, dict) and not draw(st.booleans()):  # a column is not given twice
+        wheel_rail = {k: v for k, v in wheel_rail.items() if k not in columns}
+    samples = pd.DataFrame({c: [0.3 if "friction" in c else 0.009 if "clearance" in c
+                                else 0.1 if c == "gamma" else 2e4] for c in columns})
+    keywords = {"nonlinear": nonlinear}
+    if draw(st.integers(0, 5)) < 5:
+        keywords["wheel_rail"] = wheel_rail
+    return samples, keywords
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow])
+@given(case=nonlinear_settings())
+def test_any_nonlinear_settings_are_accepted_whole_or_refused_before_computing(case):
+    samples, keywords = case
+    with tempfile.TemporaryDirectory() as name, Accepting() as pool:
+        out = Path(name) / "study"
+        try:
+            railss.parameter_study("seed", samples, pool, out=out, **keywords)
+        except _Accepted:
+            event("accepted")
+            nonlinear = pool.nonlinear
+            if nonlinear is not None:  # a linear study: nonlinear False or None, no settings
+                _check_nonlinear(nonlinear)
+                needed = {"flange_clearance", "flange_stiffness"} | (
+                    set() if nonlinear["wheel_rail"].get("creep_law") == "linear"
+                    else {"friction"})
+                assert needed <= set(nonlinear["wheel_rail"]) | set(samples.columns)
+            else:
+                assert keywords["nonlinear"] in (False, None, 0) and not keywords.get(
+                    "wheel_rail")
+        except REFUSALS as error:
+            event(f"refused: {type(error).__name__}")
+            assert one_line(error) and "np.float64" not in str(error), error
+            assert pool.nonlinear == "not reached"
+        assert not out.exists()  # accepted or not, nothing computed, nothing left
+
+
+consistent = st.one_of(
+    st.builds(NonlinearCriticalSpeed, vehicle=st.just("seed"), method=st.just("continuation"),
+              status=st.just("critical"), speed=st.floats(1.0, 200.0),
+              amplitude=st.floats(0.0, 0.02), frequency=st.floats(0.1, 10.0),
+              linear_speed=st.floats(1.0, 200.0), hopf=st.just("subcritical")),
+    st.builds(NonlinearCriticalSpeed, vehicle=st.just("seed"), method=st.just("continuation"),
+              status=st.sampled_from(NONLINEAR_STATUSES[1:5]), speed=st.none(),
+              amplitude=st.none(), frequency=st.none(), linear_speed=st.none(),
+              hopf=st.sampled_from([None, "supercritical"])))
+outcomes = st.one_of(
+    consistent,
+    st.builds(NonlinearCriticalSpeed, vehicle=st.just("seed"),
+              method=st.sampled_from(["continuation", "ramp-down"]),
+              status=st.sampled_from([*NONLINEAR_STATUSES, "found", "", "critical"]),
+              speed=st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True),
+                              st.floats(1.0, 200.0)),
+              amplitude=st.one_of(st.none(), st.floats(0.0, 0.02)),
+              frequency=st.one_of(st.none(), st.floats(0.1, 10.0)),
+              linear_speed=st.one_of(st.none(), st.floats(1.0, 200.0)),
+              hopf=st.sampled_from([None, "subcritical", "supercritical"])),
+    st.sampled_from([ValueError("no convergence"), RuntimeError("integration failed"),
+                     FloatingPointError("overflow"), ZeroDivisionError("x"),
+                     IndexError("i"), KeyError("k"), TypeError("t")]))
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow])
+@given(outcome=outcomes, gamma=st.sampled_from([0.1, 0.01, 0.2, -1.0]))
+def test_any_outcome_of_the_nonlinear_step_is_a_consistent_row(outcome, gamma):
+    """Whatever the continuation returns or raises, the study goes on and its row never
+    holds a number beside a status that has none, nor a NaN beside ``critical``."""
+    def step(vehicle, linear, options, nonlinear, wheel_rail):
+        if isinstance(outcome, BaseException):
+            raise outcome
+        return outcome
+
+    with pytest.MonkeyPatch.context() as patch, Counting() as pool:
+        patch.setattr(railss.variants, "variant_nonlinear_critical_speed", step)
+        row = railss.parameter_study(
+            "seed", {"gamma": [gamma]}, pool, nonlinear=True, n_grid=6,
+            wheel_rail=dict(friction=0.3, flange_clearance=0.0091, flange_stiffness=1.46e7)
+        ).table.iloc[0]
+    status = row["nonlinear_status"]
+    event(status)
+    assert status in NONLINEAR_STATUSES
+    numbers = row[["nonlinear_critical_speed", "nonlinear_amplitude", "nonlinear_frequency",
+                   "nonlinear_gap"]].to_numpy(float)
+    if status == "critical":
+        assert np.isfinite(numbers[0]) and numbers[0] > 0
+        assert numbers[0] == outcome.speed
+    else:
+        assert np.isnan(numbers).all()
+    if status == "failed":
+        assert row["error"].startswith("nonlinear critical speed: ") and one_line(row["error"])
+    assert (status == "invalid") == (row["status"] == "invalid")
+    assert (status == "no linear critical speed") == (row["status"] in ("stable", "unstable"))
 
 
 # -- study directories --------------------------------------------------------------------------
