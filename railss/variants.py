@@ -46,7 +46,7 @@ from .nonlinear_settings import wheel_rail_settings
 from .response import ride_index
 from .stability import critical_speed
 from .track import track_psd
-from .vehicle import WHEEL_RAIL_KEYS, wheel_rail_value
+from .vehicle import CONTACT_DERIVED, WHEEL_RAIL_KEYS, wheel_rail_value
 from .vehicle_file import load_vehicle, vehicle_from_dict
 
 __all__ = ["RESULT_COLUMNS", "NONLINEAR_COLUMNS", "NONLINEAR_STATUSES", "ParameterStudy",
@@ -910,6 +910,14 @@ def check_nonlinear(vehicle, nonlinear=False, wheel_rail=None, columns=(), name=
         settings = wheel_rail_settings(vehicle, **checked)
     except ValueError as error:
         raise ValueError(f"{name('wheel_rail')}: {error}") from None
+    # a variant that changes a key the pair derives has no pair (Vehicle.replace), so no
+    # tables of it: refused here rather than failing in every such variant
+    derived = [c for c in columns
+               for n in str(c).split("=") if n in (*CONTACT_DERIVED, "Q", "r0")]
+    if checked.get("geometry") == "pair" and derived:
+        raise ValueError(f"{name('wheel_rail')} geometry 'pair': design column {derived[0]!r} "
+                         f"changes what the wheel/rail pair derives, and a variant that changes "
+                         f"it has no pair: give 'uniform' or a contact table file")
     varied = [column for column in columns if column in WHEEL_RAIL_COLUMNS]
     needed = ["flange_clearance", "flange_stiffness"]
     needed += [] if settings.creep_law == "linear" else ["friction"]

@@ -28,6 +28,8 @@ from study_helpers import Counting
 FLANGE = dict(friction=0.3, creep_law="johnson-vermeulen", flange_clearance=0.0091,
               flange_stiffness=1.46e7)
 NEEDED = {k: v for k, v in FLANGE.items() if k != "friction"}
+#: The real variant's settings: a friction of 0.2 makes its continuation the cheapest (3 s).
+REAL = {**FLANGE, "friction": 0.2}
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +67,7 @@ def real(wheelset):
     critical speed below 150 m/s."""
     with ThreadPoolExecutor(1) as pool:
         return railss.parameter_study(wheelset, pd.DataFrame({"gamma": [0.3, -1.0, 0.01]}),
-                                      pool, nonlinear=True, wheel_rail=FLANGE)
+                                      pool, nonlinear=True, wheel_rail=REAL)
 
 
 def test_a_variants_nonlinear_critical_speed_is_the_single_calls(real, wheelset):
@@ -74,7 +76,7 @@ def test_a_variants_nonlinear_critical_speed_is_the_single_calls(real, wheelset)
     linear = railss.critical_speed(variant, method="grid",
                                    n_grid=railss.defaults["parameter_study.n_grid"])
     single = nonlinear_critical_speed(variant, v_min=1.0, v_max=1.05 * linear.speed,
-                                      branches="critical", **FLANGE)
+                                      branches="critical", **REAL)
     assert single.status == "critical" and row["nonlinear_status"] == "critical"
     assert row["nonlinear_critical_speed"] == single.speed
     assert row["nonlinear_amplitude"] == single.amplitude
@@ -238,6 +240,15 @@ def test_bad_nonlinear_settings_are_refused_before_anything_is_computed(
         railss.parameter_study("seed", samples, pool, out=out, **keywords)
     assert "\n" not in str(caught.value)
     assert pool.variants == 0 and not out.exists()
+
+
+def test_the_pairs_geometry_with_a_column_the_pair_derives_is_refused():
+    with Counting() as pool, pytest.raises(ValueError, match=r"wheel_rail geometry 'pair': "
+                                           r"design column 'gamma' changes what the wheel/rail "
+                                           r"pair derives"):
+        railss.parameter_study("manchester", {"gamma": [0.2]}, pool, nonlinear=True,
+                               wheel_rail={"geometry": "pair"})
+    assert pool.variants == 0
 
 
 def test_the_linear_creep_law_needs_no_friction(monkeypatch):
