@@ -177,9 +177,10 @@ def variant_nonlinear_critical_speed(vehicle, linear, options, nonlinear, wheel_
     ``[wheel_rail]`` settings and the variant's own. The continuation runs from the linear
     critical speed's Hopf crossing over the study's speed range, up to ``nonlinear["above"]``
     (``railss.defaults["parameter_study.nonlinear_above"]``, 1.05) times the linear critical
-    speed: past the fold its stable cycles climb, at most of the continuation's cost, and a
-    lower stable cycle there would need the branch to turn back (the single call goes on to
-    :data:`railss.hunting.critical.RANGE_ABOVE`, 1.2). The ramp-down keeps its own range.
+    speed: past the fold its stable cycles climb, a fifth of the continuation's cost or more,
+    and a lower stable cycle up there is found only if the branch turns back below itself (the
+    single call goes on to :data:`railss.hunting.critical.RANGE_ABOVE`, 1.2). The ramp-down
+    keeps its own range.
     """
     if nonlinear["method"] == "ramp-down":
         return nonlinear_critical_speed(vehicle, "ramp-down", **wheel_rail)
