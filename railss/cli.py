@@ -239,6 +239,7 @@ def _cmd_report(args):
                   conicities=conicity_grid(args.gamma_min, args.gamma_max),
                   bode_speeds=args.bode_speeds, time_speeds=args.time_speeds,
                   track=args.track, quiet=args.quiet, force=args.force,
+                  nonlinear=args.nonlinear, ramp_rate=args.ramp_rate,
                   command=shlex.join(["railss"] + args.argv))
     return 0  # quiet: the report is where --out says (README, "Command line")
 
@@ -517,6 +518,11 @@ def build_parser():
     track = defaults["study.track"]
     p.add_argument("--track", default=track, metavar="CLASS",
                    help=f"track class of the ride index and random input (default: {track})")
+    p.add_argument("--no-nonlinear", dest="nonlinear", action="store_false", default=None,
+                   help="leave out the section \"Nonlinear hunting\" of a vehicle with a "
+                        "[wheel_rail] table (limit cycles, a ramp-down: a minute and more)")
+    p.add_argument("--ramp-rate", type=float, metavar="M/S/S",
+                   help="deceleration of the report's ramp-down [m/s per s] (default 1)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
     p.add_argument("--force", action="store_true",
                    help="write into a non-empty directory that is not an earlier report")
@@ -524,7 +530,8 @@ def build_parser():
     _add_conicity(commands)
 
     p = commands.add_parser("study", help="a parameter study from a study file (TOML)",
-                            description="Critical speed (and ride index) of every vehicle "
+                            description="Critical speed (and ride index, and with nonlinear "
+                                        "= true the nonlinear critical speed) of every vehicle "
                                         "variant of a design, Sobol' indices, figures and an "
                                         "HTML summary; every finished chunk is kept, so an "
                                         "interrupted study resumes.")

@@ -30,7 +30,8 @@ Keys are ``"topic.name"``:
     ``n_speeds`` (speed grid), ``gamma_range`` [-] and ``n_conicities`` (conicity grid),
     ``bode_hz`` (lowest [Hz], highest [Hz], count, log-spaced), ``duration`` [s] of each time
     response, ``growth_limit`` [-], ``track`` (class of the random input and ride index),
-    ``track_seed``.
+    ``track_seed``, ``nonlinear_evaluations`` (the work limit of the nonlinear hunting's
+    continuation, in right-hand sides: :func:`railss.limit_cycles`'s ``max_evaluations``).
 ``track.*``
     The track of :mod:`railss.track` and :mod:`railss.response`: ``band`` (shortest, longest
     wavelength [m]) of :func:`railss.random_profile`, :meth:`railss.track.TrackPSD.variance`,
@@ -114,6 +115,9 @@ _DEFAULTS = {
     "study.growth_limit": 100.0,
     "study.track": "fra5",
     "study.track_seed": 2026,  # reproducible random track of the time responses
+    # the section Nonlinear hunting: its continuation stops after this many right-hand sides
+    # (the seed coach's whole branch takes 440 000, about 30 s; a contact table's far more)
+    "study.nonlinear_evaluations": 1_000_000,
 
     # docs/response.md "PSD convention"
     "track.band": (1.0, 120.0),

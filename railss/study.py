@@ -385,6 +385,10 @@ class StabilityStudy:
         #: Whether run() computes the nonlinear hunting, and why not when the vehicle's
         #: [wheel_rail] settings are incomplete (None otherwise).
         self.nonlinear, self.nonlinear_skipped = self._nonlinear(nonlinear)
+        #: The work limit of the continuation [right-hand sides]: a contact table's steep
+        #: pieces make each point costly (docs/limit_cycles.md "Speed").
+        self.nonlinear_evaluations = _validate.count(defaults["study.nonlinear_evaluations"],
+                                                     'defaults["study.nonlinear_evaluations"]')
         self.ramp_rate = (None if ramp_rate is None else _validate.number(
             ramp_rate, "ramp_rate", "m/s per s", positive=True))
 
@@ -562,7 +566,8 @@ class StabilityStudy:
 
         vehicle = self.vehicle
         next_step()
-        result = nonlinear_critical_speed(vehicle, v_min=self.v_min)
+        result = nonlinear_critical_speed(vehicle, v_min=self.v_min,
+                                          max_evaluations=self.nonlinear_evaluations)
         cycle = hunting_cycle(result)
         orbit = None if cycle is None else result.cycles.orbit(cycle)
         next_step()

@@ -231,6 +231,7 @@ KEY_CHECKS = {
     "parameter_study.n_grid": (_parameter_study_n_grid, 5),
     "parameter_study.nonlinear_above": (_parameter_study_nonlinear_above, 1.1),
     "study.v_range": (_study("speeds"), (10.0, 100.0)),
+    "study.nonlinear_evaluations": (_study("nonlinear_evaluations"), 1000),
     "study.n_speeds": (_study("speeds"), 20),
     "study.gamma_range": (_study("conicities"), (0.05, 0.3)),
     "study.n_conicities": (_study("conicities"), 5),

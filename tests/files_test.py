@@ -275,7 +275,7 @@ def test_3_a_manchester_report_over_a_blocked_seed_report_changes_nothing(tmp_pa
     (victim / "mine.txt").write_text("mine")
     before = tree(out)
     with pytest.raises(report_html.ReportError, match="stability_map.csv' is a directory"):
-        railss.report("manchester", out, **SMALL)
+        railss.report("manchester", out, nonlinear=False, **SMALL)  # the write path only
     assert tree(out) == before
     assert json.loads((out / MARKER).read_text())["vehicle"] == "seed"
     assert sorted(os.listdir(tmp_path)) == ["D"]

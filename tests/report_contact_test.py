@@ -24,7 +24,7 @@ SPEEDS = np.linspace(20.0, 150.0, 8)
 def small_study(vehicle):
     return railss.StabilityStudy(vehicle, SPEEDS, [0.1, 0.2], bode_hz=(0.5, 5.0, 6),
                                  duration=0.5, sensitivity_parameters=["k_px"],
-                                 contact_amplitudes=AMPLITUDES)
+                                 contact_amplitudes=AMPLITUDES, nonlinear=False)  # contact only
 
 
 @pytest.fixture(scope="module")

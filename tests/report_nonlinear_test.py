@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 
 import railss
+import railss.hunting
 import railss.study
 from railss import report_html
 from railss.response import DerailmentError
@@ -79,8 +80,15 @@ def assert_same_table(back, table):
 
 @pytest.fixture(scope="module")
 def manchester(tmp_path_factory):
-    """manchester's small study with its nonlinear part, and its report (figures not drawn)."""
-    results = small_study("manchester", ramp_rate=4.0).run(progress=False)
+    """manchester's small study with its nonlinear part, and its report (figures not drawn):
+    the continuation's work limit lowered to a few points (its table costs about 7 s a point:
+    the report's own limit, a minute, would cut it at small amplitude too)."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(railss.defaults, "study.nonlinear_evaluations", 60_000)
+        study = small_study("manchester", ramp_rate=4.0)
+    results = study.run(progress=False)
+    cycles = results.nonlinear_critical_speed.cycles
+    assert cycles.stopped[0].startswith("work limit") and len(cycles) >= 2
     folder = tmp_path_factory.mktemp("manchester") / "report"
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(report_html, "save_figure", quick_save)
@@ -442,7 +450,7 @@ def unstable_branch(monkeypatch):
     """The study's continuation replaced by a hand-made branch without a stable cycle (the
     study's own work on it is what is tested, not the continuation)."""
     result = with_nonlinear(cycles_of(SUBCRITICAL.assign(stable=False))).nonlinear_critical_speed
-    monkeypatch.setattr(railss.study, "nonlinear_critical_speed", lambda *a, **k: result)
+    monkeypatch.setattr(railss.hunting, "nonlinear_critical_speed", lambda *a, **k: result)
     return result
 
 
@@ -450,7 +458,7 @@ def test_a_derailing_ramp_is_a_note_not_a_failure(monkeypatch, unstable_branch):
     def derails(vehicle, v_start, **options):
         raise DerailmentError(f"wheelset 1 beyond its flange at {v_start:.1f} m/s")
 
-    monkeypatch.setattr(railss.study, "ramp_down", derails)
+    monkeypatch.setattr(railss.hunting, "ramp_down", derails)
     results = small_study(wheelset()).run(progress=False)
     assert results.nonlinear_critical_speed is unstable_branch
     assert results.nonlinear_ramp is None and results.nonlinear_cycle is None
@@ -458,9 +466,9 @@ def test_a_derailing_ramp_is_a_note_not_a_failure(monkeypatch, unstable_branch):
 
 
 def test_no_linear_critical_speed_no_ramp(monkeypatch, unstable_branch):
-    monkeypatch.setattr(railss.study, "nonlinear_critical_speed",
+    monkeypatch.setattr(railss.hunting, "nonlinear_critical_speed",
                         lambda *a, **k: dataclasses.replace(unstable_branch, linear_speed=None))
-    monkeypatch.setattr(railss.study, "ramp_down", None)  # not called
+    monkeypatch.setattr(railss.hunting, "ramp_down", None)  # not called
     results = small_study(wheelset(), ramp_rate=2.0).run(progress=False)
     assert results.nonlinear_ramp is None
     assert results.nonlinear_ramp_note.startswith("no linear critical speed from 20 m/s")

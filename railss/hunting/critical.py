@@ -147,7 +147,8 @@ class NonlinearCriticalSpeed:
 
 
 def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=None, *,
-                             branches="critical", max_points=None, progress=False,
+                             branches="critical", max_points=None, max_evaluations=None,
+                             progress=False,
                              **wheel_rail):
     """The nonlinear critical speed: the lowest speed at which the vehicle hunts on a stable
     limit cycle (docs/limit_cycles.md).
@@ -176,6 +177,8 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
         range.
     max_points : int, optional
         Points at most per branch; default ``defaults["limit_cycles.max_points"]`` (200).
+    max_evaluations : int, optional
+        The continuation's work limit in right-hand sides (:func:`railss.limit_cycles`).
     progress : bool or None
         A progress bar (True, False, None: on a terminal).
     **wheel_rail
@@ -208,6 +211,7 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
         if centre.status == "critical":
             v_max = defaults["limit_cycles.range_above"] * centre.speed
     cycles = limit_cycles(vehicle, v_min, v_max, branches=branches, max_points=max_points,
+                          max_evaluations=max_evaluations,
                           progress=progress, **wheel_rail)
     table = cycles.table
     hopf = None

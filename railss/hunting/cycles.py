@@ -698,7 +698,7 @@ def _predict(scale, previous, older, step):
     return z + 0.5 * step * step * curvature
 
 
-def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar):
+def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar, work=math.inf):
     """Follow one branch from its Hopf start; returns ``(points, kinds, stopped)``."""
     n, n_w = shoot.n, len(model.lateral)
     sigma, z0, tangent0, phase, _ = start
@@ -709,6 +709,9 @@ def _branch(shoot, model, scale, start, v_min, v_max, max_points, limit, bar):
     while True:
         if len(points) >= max_points:
             return points, kinds, f"max points ({max_points})"
+        if shoot.evaluations >= work:
+            return points, kinds, (f"work limit ({work:.0f} right-hand sides, "
+                                   f"max_evaluations)")
         point = _newton(shoot, scale, _predict(scale, previous, older, step), previous.z,
                         previous.tangent, step, phase, first=not points)
         why = "Newton failed" if point is None else _refused(point, previous, step, scale, n_w)
@@ -917,7 +920,7 @@ BRANCHES = ("all", "critical")
 
 
 def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=None,
-                 progress=False, **wheel_rail):
+                 max_evaluations=None, progress=False, **wheel_rail):
     """Branches of periodic solutions (limit cycles) of the nonlinear vehicle on a perfect
     track, continued in speed from the Hopf crossings of the linear model (docs/limit_cycles.md).
 
@@ -941,6 +944,11 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
         (the lowest crossing into instability).
     max_points : int, optional
         Points at most per branch; default ``defaults["limit_cycles.max_points"]`` (200).
+    max_evaluations : int, optional
+        Stop once the branches have taken this many right-hand sides (each of 73 states for a
+        coach; the seed coach's branch takes 440 000, about 30 s), a bound on the work that
+        does not depend on the machine; default none. A contact table's steep pieces cost
+        many more per point (docs/limit_cycles.md "Speed").
     progress : bool or None
         A progress bar over the points (True, False, None: on a terminal).
     **wheel_rail
@@ -973,6 +981,8 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
                          f"{_validate.show(branches)}{_validate.suggest(str(branches), BRANCHES)}")
     max_points = _validate.count(defaults["limit_cycles.max_points"] if max_points is None
                                  else max_points, "max_points")
+    work = math.inf if max_evaluations is None else _validate.count(max_evaluations,
+                                                                    "max_evaluations")
     if progress not in (True, False, None):
         raise ValueError(f"progress must be True, False or None, got {progress!r}")
     model = nonlinear_model_of(vehicle, wheel_rail)
@@ -1013,7 +1023,7 @@ def limit_cycles(vehicle, v_min=None, v_max=None, *, branches="all", max_points=
                 shoot = _Shooting(model, sigma)
             shoot.sigma, shoot.grid = sigma, None
             points, point_kinds, why = _branch(shoot, model, _Scale(sigma, period), start,
-                                               v_min, v_max, max_points, limit, bar)
+                                               v_min, v_max, max_points, limit, bar, work)
             stopped.append(why)
             if not points:
                 continue
