@@ -66,9 +66,15 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
         amplitude [mm]), the markers gid ``"hopf"``, ``"fold"`` ..., the critical speeds'
         lines ``"linear_speed"`` and ``"nonlinear_speed"``, the ramp ``"ramp"``.
     """
-    speed = context_value(cycles, "speed") if hasattr(cycles, "cycles") else None
-    if hasattr(cycles, "cycles"):  # a NonlinearCriticalSpeed
+    speed = linear = vehicle = None
+    if hasattr(cycles, "cycles"):  # a NonlinearCriticalSpeed: its own (the vehicle's) speeds
+        speed, linear, vehicle = cycles.speed, cycles.linear_speed, cycles.vehicle
+        if cycles.cycles is None:
+            raise ValueError("bifurcation_plot: a ramp-down result has no branches to draw; "
+                             "plot its ramp (railss.ramp_down_plot)")
         cycles = cycles.cycles
+    elif not isinstance(cycles, pd.DataFrame):  # a LimitCycles (an empty table has no context)
+        linear, vehicle = cycles.linear_speed, cycles.vehicle
     table = (cycles if isinstance(cycles, pd.DataFrame) else cycles.to_pandas()).reset_index(
         drop=True)
     needed = {"branch", "speed", "amplitude", "stable", "kind"}
@@ -76,8 +82,8 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
         raise ValueError("bifurcation_plot: give railss.limit_cycles's result, "
                          "railss.nonlinear_critical_speed's or the cycles' to_pandas(); got a "
                          f"table with columns {list(table.columns)}")
-    vehicle = context_value(table, "vehicle", "")
-    linear = context_value(table, "linear_speed")
+    vehicle = context_value(table, "vehicle", "") if vehicle is None else vehicle
+    linear = context_value(table, "linear_speed") if linear is None else linear
     linear = None if linear is None or not math.isfinite(float(linear)) else float(linear)
     stable = table["stable"].astype(str).str.lower().isin(("true", "1")).to_numpy()
     if speed is None and stable.any():
@@ -90,6 +96,9 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
     frame = None
     if ramp is not None:
         frame = ramp if isinstance(ramp, pd.DataFrame) else ramp.to_pandas()
+        settle = context_value(frame, "settle")
+        if settle is not None and "time" in frame:
+            frame = frame[frame["time"] >= settle]  # the ramp itself, not its run-in at v_start
         line, = ax.plot(frame["speed"].to_numpy(float),
                         1000.0 * frame["amplitude_w1"].to_numpy(float), color="0.55",
                         linewidth=0.9, alpha=0.9, zorder=1)
