@@ -581,13 +581,9 @@ def _cmd_ramp_down(args):
     ramp = ramp_down(load_vehicle(args.vehicle), v_start=args.v_start, v_end=args.v_end,
                      rate=args.rate, disturbance=args.disturbance, threshold=args.threshold,
                      progress=False if args.quiet else None, **_wheel_rail(args))
-    if args.csv:
-        _files.write_csv(ramp.to_pandas(), args.csv, index=False)
-    if args.plot:
-        _save(ramp.plot(), args.plot)
-    if args.json:
-        _print_json(ramp.to_dict())
-    elif ramp.status == "stopped":
+    if _hunting_outputs(args, ramp):
+        return 0
+    if ramp.status == "stopped":
         print(f"{ramp.vehicle}: hunting stops at {ramp.speed:.1f} m/s on a ramp-down from "
               f"{ramp.v_start:.1f} m/s at {ramp.rate:g} m/s per s (linear critical speed "
               f"{ramp.linear_speed:.1f} m/s)")
@@ -604,22 +600,28 @@ def _cmd_bifurcation(args):
     from .hunting import limit_cycles
     cycles = limit_cycles(load_vehicle(args.vehicle), v_min=args.v_min, v_max=args.v_max,
                           progress=False if args.quiet else None, **_wheel_rail(args))
-    if args.csv:
-        _files.write_csv(cycles.to_pandas(), args.csv, index=False)
-    if args.plot:
-        _save(cycles.plot(), args.plot)
-    if args.json:
-        _print_json(cycles.to_dict())
-    else:
+    if not _hunting_outputs(args, cycles):
         print(f"{cycles.vehicle}: {cycles.summary()}")
     return 0
+
+
+def _hunting_outputs(args, result):
+    """``--csv`` (the result's ``to_pandas()``) and ``--plot`` (its ``plot()``) of a ramp-down
+    or of the limit cycles, and ``--json`` (its ``to_dict()``): True when that was printed."""
+    if args.csv:
+        _files.write_csv(result.to_pandas(), args.csv, index=False)
+    if args.plot:
+        _save(result.plot(), args.plot)
+    if args.json:
+        _print_json(result.to_dict())
+    return args.json
 
 
 def _add_bifurcation(commands):
     p = commands.add_parser(
         "bifurcation", help="the nonlinear vehicle's branches of hunting cycles",
         description="Periodic solutions of the nonlinear vehicle continued in speed from every "
-                    "Hopf point of the linear model: the bifurcation diagram, the folds, the "
+                    "Hopf point of the centred run: the bifurcation diagram, the folds, the "
                     "nonlinear critical speed (docs/nonlinear.md).")
     _add_vehicle(p)
     _add_speed_range(p, defaults["critical_speed.v_min"], defaults["critical_speed.v_max"])

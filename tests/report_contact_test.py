@@ -15,6 +15,7 @@ import pytest
 import railss
 from railss import report_html
 from railss.stability import AmplitudeSweep
+from report_helpers import sections
 from report_test import canned, check_files, quick_save
 
 AMPLITUDES = [1e-3, 3e-3, 7e-3]  # 7 mm: beyond the S1002/60E1 flange (6.3 mm), NaN
@@ -89,11 +90,6 @@ def with_contact(results):
 @pytest.fixture
 def quick(monkeypatch):
     monkeypatch.setattr(report_html, "save_figure", quick_save)
-
-
-def sections(folder):
-    return [s["key"] for s in json.loads((folder / "data" / "manifest.json").read_text())
-            ["sections"]]
 
 
 def test_the_contact_section_shows_the_pair_and_its_results(tmp_path, quick):

@@ -1,4 +1,7 @@
-"""Shared by the report tests: a stand-in for the report's figure drawing."""
+"""Shared by the report tests: a stand-in for the report's figure drawing, and the sections a
+report wrote."""
+
+import json
 
 import matplotlib.pyplot
 
@@ -17,3 +20,9 @@ def quick_save(item, folder):
     (folder / f"{item.name}.svg").write_text(SVG)
     matplotlib.pyplot.close(item.figure)
     return PNG
+
+
+def sections(folder):
+    """The keys of the sections of the report in ``folder``, from its manifest."""
+    return [s["key"] for s in json.loads((folder / "data" / "manifest.json").read_text())
+            ["sections"]]

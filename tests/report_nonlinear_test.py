@@ -27,6 +27,7 @@ from railss.hunting import LimitCycles, NonlinearCriticalSpeed, RampDown
 from railss.hunting_plot import bifurcation_plot, limit_cycle_plot
 from railss.hunting import hunting_cycle
 from railss.study import StabilityStudy
+from report_helpers import sections
 from report_test import canned, check_files, quick_save
 
 #: The seed's wheel-rail settings of the issue's benchmark (scripts/bench_nonlinear.py).
@@ -43,16 +44,6 @@ def small_study(vehicle, **options):
 def wheelset():
     """The seed's wheelset on springs with the flange: its continuation takes seconds."""
     return railss.load_vehicle("seed").replace(layout="wheelset", wheel_rail=WHEEL_RAIL)
-
-
-@pytest.fixture
-def quick(monkeypatch):
-    monkeypatch.setattr(report_html, "save_figure", quick_save)
-
-
-def sections(folder):
-    return [s["key"] for s in json.loads((folder / "data" / "manifest.json").read_text())
-            ["sections"]]
 
 
 def section(page, key="nonlinear"):
@@ -74,6 +65,11 @@ def assert_same_table(back, table):
     """The CSV's table is the result's ``to_pandas()``, to the files' 10 digits."""
     assert list(back.columns) == list(table.columns)
     pd.testing.assert_frame_equal(back, table, check_dtype=False, rtol=1e-9, atol=0)
+
+
+@pytest.fixture
+def quick(monkeypatch):
+    monkeypatch.setattr(report_html, "save_figure", quick_save)
 
 
 # -- the real studies, once each -----------------------------------------------------------
