@@ -13,6 +13,7 @@ import re
 import numpy as np
 import pandas as pd
 from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 
 from . import _validate
 from ._plotting import figure_and_axes
@@ -67,8 +68,10 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
         lines ``"linear_speed"`` and ``"nonlinear_speed"``, the ramp ``"ramp"``.
     """
     speed = linear = vehicle = None
+    linear_text = "linear critical speed of the centred run"  # a branch's own Hopf speed
     if hasattr(cycles, "cycles"):  # a NonlinearCriticalSpeed: its own (the vehicle's) speeds
         speed, linear, vehicle = cycles.speed, cycles.linear_speed, cycles.vehicle
+        linear_text = "linear critical speed"
         if cycles.cycles is None:
             raise ValueError("bifurcation_plot: a ramp-down result has no branches to draw; "
                              "plot its ramp (railss.ramp_down_plot)")
@@ -106,7 +109,7 @@ def bifurcation_plot(cycles, ramp=None, ax=None):
         handles.append(Line2D([], [], color="0.55", linewidth=0.9, label="ramp-down: "
                               "amplitude of y_w1"))
     for value, gid, colour, style, text in (
-            (linear, "linear_speed", "crimson", ":", "linear critical speed"),
+            (linear, "linear_speed", "crimson", ":", linear_text),
             (speed, "nonlinear_speed", "tab:green", "-.", "nonlinear critical speed")):
         if value is not None:
             line = ax.axvline(value, color=colour, linestyle=style, linewidth=1.2, zorder=2)
@@ -191,6 +194,7 @@ def _zoom(ax, table, stable, speeds):
     inset.set_xlim(v_low - pad_v, v_high + pad_v)
     inset.set_ylim(a_low - pad_a, a_high + pad_a)
     inset.tick_params(labelsize=7)
+    inset.xaxis.set_major_locator(MaxNLocator(4))  # speeds of five digits: few ticks
     inset.grid(True, alpha=0.3)
     inset.set_title("the folds, enlarged", fontsize=7)
     ax.indicate_inset_zoom(inset, edgecolor="0.4")

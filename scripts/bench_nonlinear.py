@@ -117,7 +117,7 @@ def critical_speeds(args):
         print(f"  lag ~ rate^{power:.2f}; within {ACCURACY:g} m/s a ramp would need "
               f"{needed:.1e} m/s per s, about {time_1 * rate_1 / needed:.0f} s of wall time")
     if args.plot:
-        _files.save_figure(railss.bifurcation_plot(cycles, ramp=ramp_1), args.plot)
+        _files.save_figure(railss.bifurcation_plot(result, ramp=ramp_1), args.plot)
         print(f"wrote {args.plot}")
     if args.csv:
         _files.write_csv(cycles.to_pandas(), args.csv, index=False)

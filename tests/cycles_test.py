@@ -213,7 +213,8 @@ def test_the_bifurcation_diagram(cycles, tmp_path):
     assert nonlinear.get_xdata()[0] == pytest.approx(fold.speed)
     assert "mm" in ax.get_ylabel() and "m/s" in ax.get_xlabel()
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert any(label.startswith("linear critical speed 132.54") for label in labels)
+    assert any(label.startswith("linear critical speed of the centred run 132.54")
+               for label in labels)
     # the table read back from CSV draws the same, and a ramp goes over it
     path = _files.write_csv(cycles.to_pandas(), tmp_path / "cycles.csv", index=False)
     frame = pd.read_csv(path)
