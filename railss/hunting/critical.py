@@ -153,10 +153,11 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
     """The nonlinear critical speed: the lowest speed at which the vehicle hunts on a stable
     limit cycle (docs/limit_cycles.md).
 
-    ``"continuation"`` follows the branch of periodic solutions born at the linear critical
-    speed's Hopf crossing (:func:`railss.limit_cycles`; every crossing's with
-    ``branches="all"``) and takes the lowest speed of a stable cycle on it: where the branch
-    is subcritical this is its fold, found to 5e-3 m/s. ``"ramp-down"`` runs
+    ``"continuation"`` follows the branch of periodic solutions born at the centred run's
+    critical Hopf crossing (:func:`railss.limit_cycles`; every crossing's with
+    ``branches="all"``; the linear critical speed's with uniform geometry, the table's
+    conicity at the centre with a contact table) and takes the lowest speed of a stable cycle
+    on it: where the branch is subcritical this is its fold, found to 5e-3 m/s. ``"ramp-down"`` runs
     :func:`railss.ramp_down` and takes the speed at which its hunting stops (a ramp lags the
     fold).
 
@@ -168,13 +169,12 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
         How to find it.
     v_min, v_max : float, optional
         The continuation's speed range [m/s]: ``v_min`` as :func:`railss.limit_cycles`,
-        ``v_max`` by default ``defaults["limit_cycles.range_above"]`` (1.2) times the linear
-        critical speed: a
-        stable branch that has climbed above it would give a lower stable cycle only by
-        turning back, which a larger ``v_max`` follows.
+        ``v_max`` by default ``defaults["limit_cycles.range_above"]`` (1.2) times the centred
+        run's critical speed: a stable branch that has climbed above it would give a lower
+        stable cycle only by turning back, which a larger ``v_max`` follows.
     branches : {"critical", "all"}
-        The linear critical speed's branch only, or those of every Hopf crossing in the
-        range.
+        The centred run's critical crossing's branch only, or those of every Hopf crossing in
+        the range.
     max_points : int, optional
         Points at most per branch; default ``defaults["limit_cycles.max_points"]`` (200).
     max_evaluations : int, optional
