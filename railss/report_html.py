@@ -535,8 +535,14 @@ def _nonlinear(results):
     frame["ramp_speed"] = ramp.speed if ramp is not None else math.nan
     frame["ramp_rate"] = ramp.rate if ramp is not None else math.nan
     kmh = 3.6
-    rows = [("linear critical speed", result.linear_speed, "m/s", "the Hopf crossing"),
-            ("nonlinear critical speed", result.speed, "m/s",
+    rows = [("linear critical speed", result.linear_speed, "m/s",
+             "the linear model's Hopf crossing (railss.critical_speed)")]
+    centre = result.centre_speed
+    if centre is not None and (result.linear_speed is None
+                               or abs(centre - result.linear_speed) > 1e-6 * centre):
+        rows.append(("the centred run's critical speed", centre, "m/s",
+                     "where the branch starts: the contact table's conicity at the centre"))
+    rows += [("nonlinear critical speed", result.speed, "m/s",
              "the lowest speed of a stable cycle (continuation)"),
             ("gap", result.gap, "m/s", "linear minus nonlinear"),
             ("Hopf bifurcation", result.hopf or "\u2013", "", "from the branch's first cycles"),
