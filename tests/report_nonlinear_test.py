@@ -110,6 +110,11 @@ def test_the_nonlinear_section_appears_for_manchester_and_not_for_seed(mancheste
     assert results.study.nonlinear and results.nonlinear_critical_speed is not None
     assert "nonlinear" in sections(folder)
     assert re.search(r"<h2>\d+\. Nonlinear hunting</h2>", page)
+    # its branch starts at the table's centred run, 90.0 m/s, not at the linear model's 77.4
+    result = results.nonlinear_critical_speed
+    assert result.centre_speed == pytest.approx(89.97, abs=0.01)
+    assert result.linear_speed == pytest.approx(77.40, abs=0.01)
+    assert re.search(r"centred run(&#39;|')s critical speed</td><td>89\.97", section(page))
     check_files(folder, page)
     # its CSV reloads to the same table (an empty one too, when no branch was found)
     assert_same_table(reloaded(folder / "data" / "limit_cycles.csv"),
