@@ -49,7 +49,7 @@ _API = {
     "response_plot": ("track_bode_plot", "time_response_plot"),
     "contact_plot": ("contact_geometry_plot", "equivalent_conicity_plot",
                      "critical_speed_amplitude_plot", "profile_plot"),
-    "hunting_plot": ("ramp_down_plot", "bifurcation_plot"),
+    "hunting_plot": ("ramp_down_plot", "bifurcation_plot", "limit_cycle_plot"),
     "variants_plot": ("critical_speed_histogram_plot", "critical_speed_scatter_plot",
                       "sobol_indices_plot"),
     "report_html": ("report", "write_report", "ReportError"),
