@@ -39,9 +39,6 @@ from ._progress import progress_bar
 from ._results import ResultTable
 from .config import defaults
 from .designs import COLUMN_UNITS, WHEEL_RAIL_COLUMNS, factorial_design, parameter_columns
-from .hunting.critical import METHODS as NONLINEAR_METHODS
-from .hunting.critical import nonlinear_critical_speed
-from .hunting.cycles import centre_vehicle
 from .model import linear_model, nonlinear_model
 from .model.nonlinear_system import nonlinear_model_of
 from .nonlinear_settings import wheel_rail_settings
@@ -186,6 +183,10 @@ def variant_nonlinear_critical_speed(vehicle, linear, options, nonlinear, wheel_
     single call goes on to ``defaults["limit_cycles.range_above"]``, 1.2). The ramp-down keeps
     its own range.
     """
+    # numba and the continuation: imported by a nonlinear study's workers only
+    from .hunting.critical import nonlinear_critical_speed
+    from .hunting.cycles import centre_vehicle
+
     if nonlinear["method"] == "ramp-down":
         return nonlinear_critical_speed(vehicle, "ramp-down", **wheel_rail)
     top = linear.speed
@@ -857,6 +858,8 @@ def _nonlinear_method(nonlinear, name):
     """``nonlinear=`` as a method name, or None (no nonlinear critical speed)."""
     if nonlinear is None or (isinstance(nonlinear, (bool, np.bool_)) and not nonlinear):
         return None
+    from .hunting.critical import METHODS as NONLINEAR_METHODS  # numba, for nonlinear only
+
     if isinstance(nonlinear, (bool, np.bool_)):
         return NONLINEAR_METHODS[0]  # True: the continuation, the one that finds the fold
     if isinstance(nonlinear, str) and nonlinear in NONLINEAR_METHODS:
