@@ -206,8 +206,8 @@ def nonlinear_critical_speed(vehicle, method="continuation", v_min=None, v_max=N
     linear = critical_speed(vehicle, v_min=v_min)
     linear_speed = linear.speed if linear.status == "critical" else None
     if v_max is None:  # above where the branch starts: the centred run's critical speed
-        centre = critical_speed(centre_vehicle(vehicle, nonlinear_model_of(vehicle, wheel_rail)),
-                                v_min=v_min)
+        centred = centre_vehicle(vehicle, nonlinear_model_of(vehicle, wheel_rail))
+        centre = linear if centred is vehicle else critical_speed(centred, v_min=v_min)
         if centre.status == "critical":
             v_max = defaults["limit_cycles.range_above"] * centre.speed
     cycles = limit_cycles(vehicle, v_min, v_max, branches=branches, max_points=max_points,
