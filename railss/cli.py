@@ -626,11 +626,18 @@ def _add_bifurcation(commands):
     _add_vehicle(p)
     _add_speed_range(p, defaults["critical_speed.v_min"], defaults["critical_speed.v_max"])
     _add_wheel_rail(p)
-    p.add_argument("--json", action="store_true", help="print the branches' summary as JSON")
-    p.add_argument("--csv", metavar="FILE.csv", help="write the points of every branch")
-    p.add_argument("--plot", metavar="FILE.png", help="draw the bifurcation diagram")
+    _add_hunting_outputs(p, _cmd_bifurcation, "print the branches' summary as JSON",
+                         "write the points of every branch", "draw the bifurcation diagram")
+
+
+def _add_hunting_outputs(p, run, json, csv, plot):
+    """The options of :func:`_hunting_outputs` (helps ``json``, ``csv``, ``plot``),
+    ``--quiet``, and the command ``run``."""
+    p.add_argument("--json", action="store_true", help=json)
+    p.add_argument("--csv", metavar="FILE.csv", help=csv)
+    p.add_argument("--plot", metavar="FILE.png", help=plot)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
-    p.set_defaults(run=_cmd_bifurcation, outputs=(("csv", "file"), ("plot", "figure")))
+    p.set_defaults(run=run, outputs=(("csv", "file"), ("plot", "figure")))
 
 
 def _add_ramp_down(commands):
@@ -653,12 +660,9 @@ def _add_ramp_down(commands):
     p.add_argument("--threshold", type=float, metavar="M",
                    help="amplitude below which the vehicle does not hunt [m] (default: "
                         f"{defaults['ramp_down.threshold']:g})")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--csv", metavar="FILE.csv", help="write the ramp's table")
-    p.add_argument("--plot", metavar="FILE.png", help="draw amplitude and guiding force "
-                                                      "against speed")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar on stderr")
-    p.set_defaults(run=_cmd_ramp_down, outputs=(("csv", "file"), ("plot", "figure")))
+    _add_hunting_outputs(p, _cmd_ramp_down, "print the result as JSON",
+                         "write the ramp's table",
+                         "draw amplitude and guiding force against speed")
 
 
 def _add_track(parser, default):
